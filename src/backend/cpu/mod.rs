@@ -1,0 +1,3 @@
+//! The CPU backend: one file per stage, with the stems of `shaders/*.wgsl`.
+
+pub mod brdf_lut;

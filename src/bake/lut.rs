@@ -1,0 +1,205 @@
+//! Split-sum BRDF LUT: variants and the integration plan.
+//!
+//! Every variant integrates over the half-vector h, with n = (0, 0, 1) and
+//! v = (sqrt(1 - NdotV^2), 0, NdotV). Writing the light integral in h
+//! (dl = 4 (v.h) dh) and sampling h from the NDF's own density p(h) = D(h) (n.h):
+//!
+//! ```text
+//!   Integral f (n.l) dl = Integral p(h) * G (v.h) / ((n.h)(n.v)) dh        (GGX variants)
+//!   Integral D V (n.l) dl = Integral p(h) * 4 V (n.l)(v.h) / (n.h) dh       (Charlie)
+//! ```
+//!
+//! The horizon n.l > 0 is a closed-form cut in the half-vector's polar angle theta:
+//! with theta_v = acos(NdotV), every azimuth is valid for theta <= pi/4 - theta_v/2,
+//! none for theta >= pi/4 + theta_v/2, and in between phi <= acos(-cot(theta_v) cot(2 theta)).
+//! The plan integrates the two live segments separately, each mapped to the unit square
+//! and covered by a tent-transformed Fibonacci lattice: no sample is wasted below the
+//! horizon and the integrand has no kink inside a segment, so the lattice's fast
+//! convergence holds (the measured worst error is in the test output and the README).
+
+use crate::math::sequence::FibonacciLattice;
+use crate::{Error, Result};
+use std::fmt;
+use std::str::FromStr;
+
+/// Which split-sum integral a LUT holds, and so what its two channels mean.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum LutVariant {
+    /// Schlick-GGX G1 with the IBL remapping k = alpha / 2 (Karis 2013). R = A, G = B.
+    Schlick,
+    /// Schlick-GGX G1 with the analytic-light remapping k = (r + 1)^2 / 8. R = A, G = B.
+    /// Offered for engines that use it; Karis: too dark at grazing angles for IBL.
+    SchlickAnalytic,
+    /// Separable Smith-GGX G = G1(l) G1(v). R = A, G = B.
+    Smith,
+    /// Height-correlated Smith-GGX (Heitz 2014). R = A, G = B.
+    SmithCorrelated,
+    /// Filament's multiscatter DFG pair with height-correlated Smith: R = B, G = A + B,
+    /// so the single-scatter response is mix(R, G, F0) and the energy compensation is
+    /// 1 + F0 (1 / G - 1).
+    Multiscatter,
+    /// Sheen directional albedo with the Charlie NDF (alpha = r^2) and Ashikhmin
+    /// visibility: R = Integral D V (n.l) dl, G = 0.
+    Charlie,
+}
+
+impl LutVariant {
+    /// Every variant, in the order of `--help`.
+    pub const ALL: [LutVariant; 6] = [
+        LutVariant::Schlick,
+        LutVariant::SchlickAnalytic,
+        LutVariant::Smith,
+        LutVariant::SmithCorrelated,
+        LutVariant::Multiscatter,
+        LutVariant::Charlie,
+    ];
+
+    /// The name used on the command line, in file names and in metadata.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            LutVariant::Schlick => "schlick",
+            LutVariant::SchlickAnalytic => "schlick-analytic",
+            LutVariant::Smith => "smith",
+            LutVariant::SmithCorrelated => "smith-correlated",
+            LutVariant::Multiscatter => "multiscatter",
+            LutVariant::Charlie => "charlie",
+        }
+    }
+
+    /// What the R and G channels hold, as written into metadata.
+    #[must_use]
+    pub fn channels(self) -> (&'static str, &'static str) {
+        match self {
+            LutVariant::Multiscatter => {
+                ("B = Integral Fc f (n.l) dl", "A + B = Integral f (n.l) dl")
+            }
+            LutVariant::Charlie => ("E = Integral D_charlie V_ashikhmin (n.l) dl", "0"),
+            _ => (
+                "A = Integral (1 - Fc) f (n.l) dl",
+                "B = Integral Fc f (n.l) dl",
+            ),
+        }
+    }
+
+    /// The geometry term, in words, for metadata.
+    #[must_use]
+    pub fn geometry(self) -> &'static str {
+        match self {
+            LutVariant::Schlick => "Schlick-GGX G1, k = alpha/2",
+            LutVariant::SchlickAnalytic => "Schlick-GGX G1, k = (r+1)^2/8",
+            LutVariant::Smith => "separable Smith-GGX",
+            LutVariant::SmithCorrelated | LutVariant::Multiscatter => "height-correlated Smith-GGX",
+            LutVariant::Charlie => "Ashikhmin visibility",
+        }
+    }
+
+    /// The NDF the variant integrates.
+    #[must_use]
+    pub fn distribution(self) -> Distribution {
+        match self {
+            LutVariant::Charlie => Distribution::Charlie,
+            _ => Distribution::Ggx,
+        }
+    }
+}
+
+impl fmt::Display for LutVariant {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for LutVariant {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        LutVariant::ALL
+            .into_iter()
+            .find(|v| v.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<_> = LutVariant::ALL.iter().map(|v| v.name()).collect();
+                Error::invalid(
+                    "--variant",
+                    s,
+                    format!("expected one of {}", names.join(", ")),
+                )
+            })
+    }
+}
+
+/// A half-vector distribution with a closed-form inverse CDF.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Distribution {
+    /// GGX / Trowbridge-Reitz.
+    Ggx,
+    /// Charlie (sheen).
+    Charlie,
+}
+
+/// Largest LUT or texture side accepted.
+pub const MAX_SIZE: u32 = 16384;
+
+/// Default LUT side.
+pub const DEFAULT_SIZE: u32 = 128;
+
+/// Lattice points per live segment per texel, per NDF. Chosen from the measured error:
+/// the smallest Fibonacci sizes whose worst texel error over every variant at 32^2 and
+/// 128^2 stays below 2e-5 with a margin (see the LUT accuracy test's printout). Charlie
+/// needs more: at grazing NdotV and small roughness its albedo reaches ~18, with its peak
+/// against the horizon cut.
+#[must_use]
+pub fn lattice_points(distribution: Distribution) -> u32 {
+    match distribution {
+        Distribution::Ggx => 6765,
+        Distribution::Charlie => 17711,
+    }
+}
+
+/// The LUT to build: size, variant and the sample set shared by every backend.
+#[derive(Clone, Debug)]
+pub struct LutPlan {
+    /// Texels along NdotV.
+    pub width: u32,
+    /// Texels along roughness.
+    pub height: u32,
+    /// What to integrate.
+    pub variant: LutVariant,
+    /// The point set for each live segment.
+    pub lattice: FibonacciLattice,
+}
+
+impl LutPlan {
+    /// A plan with the default sample set.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for a side of 0 or above [`MAX_SIZE`].
+    pub fn new(width: u32, height: u32, variant: LutVariant) -> Result<Self> {
+        for v in [width, height] {
+            if v == 0 || v > MAX_SIZE {
+                return Err(Error::invalid(
+                    "--size",
+                    format!("{width}x{height}"),
+                    format!("each side must be 1..={MAX_SIZE}"),
+                ));
+            }
+        }
+        Ok(LutPlan {
+            width,
+            height,
+            variant,
+            lattice: FibonacciLattice::with_at_least(lattice_points(variant.distribution())),
+        })
+    }
+
+    /// NdotV of column `i`: (i + 0.5) / width.
+    #[must_use]
+    pub fn n_dot_v(&self, i: u32) -> f64 {
+        (f64::from(i) + 0.5) / f64::from(self.width)
+    }
+
+    /// Perceptual roughness of row `j`: (j + 0.5) / height.
+    #[must_use]
+    pub fn perceptual_roughness(&self, j: u32) -> f64 {
+        (f64::from(j) + 0.5) / f64::from(self.height)
+    }
+}

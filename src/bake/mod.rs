@@ -1,0 +1,4 @@
+//! The backend-independent plan: every decision that is not per-texel (sizes, sample
+//! sets, roughness per mip) is made here once, and every backend runs it.
+
+pub mod lut;

@@ -1,0 +1,13 @@
+//! Pure functions of the contract (`docs/conventions.md`): direction mappings, exact
+//! texel solid angles, the microfacet terms and low-discrepancy point sets.
+//!
+//! Everything here is f64: these functions define the reference values every backend
+//! is measured against. Kernels that need f32 mirror them one to one.
+
+pub mod brdf;
+pub mod direction;
+pub mod quadrature;
+pub mod sequence;
+pub mod solid_angle;
+
+pub use glam::DVec3;

@@ -1,0 +1,5 @@
+//! The one integration test binary (like ripgrep's `tests/tests.rs`).
+
+mod util;
+
+mod lut;
