@@ -1,1 +1,133 @@
-fn main() {}
+//! The `iblbake` binary: parse, validate, act; map errors to exit codes (0 success or
+//! broken pipe, 2 error), printing the error chain on one line.
+
+mod args;
+
+use anyhow::{Context, Result};
+use args::{Cli, Command, LutFormat};
+use clap::Parser;
+use iblbake::bake::lut::{LutPlan, LutVariant, MAX_SIZE};
+use iblbake::io::ktx2::KtxFormat;
+use std::io::Write;
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            for cause in err.chain() {
+                if let Some(io) = cause.downcast_ref::<std::io::Error>() {
+                    if io.kind() == std::io::ErrorKind::BrokenPipe {
+                        return ExitCode::SUCCESS;
+                    }
+                }
+            }
+            eprintln!("iblbake: error: {err:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Info { probe, json } => info(&probe, json),
+        Command::Lut {
+            variant,
+            size,
+            output,
+            format,
+            zstd,
+        } => {
+            // Validate everything before any work.
+            let variant: LutVariant = variant.parse()?;
+            let (w, h) = args::parse_size(&size, MAX_SIZE).map_err(anyhow::Error::msg)?;
+            iblbake::io::Container::from_path(&output)?;
+            let format = match format {
+                LutFormat::Rg16f => KtxFormat::Rg16f,
+                LutFormat::Rg32f => KtxFormat::Rg32f,
+            };
+            let plan = LutPlan::new(w, h, variant)?;
+            let lut = iblbake::backend::cpu::brdf_lut::brdf_lut(&plan);
+            let metadata = iblbake::bake::metadata::lut_metadata(&plan, format.name());
+            iblbake::io::write_lut(&output, &lut, &metadata, format, zstd)
+                .with_context(|| format!("writing the {variant} LUT"))?;
+            Ok(())
+        }
+    }
+}
+
+fn info(path: &std::path::Path, json: bool) -> Result<()> {
+    let probe = iblbake::io::read_probe(path)?;
+    let s = probe.stats();
+    let mut out = std::io::stdout().lock();
+    if json {
+        let v = serde_json::json!({
+            "file": path.display().to_string(),
+            "width": probe.width,
+            "height": probe.height,
+            "channels": probe.source_channels,
+            "min": s.min, "max": s.max, "mean": s.mean,
+            "nan_texels": s.nan_texels,
+            "pos_inf_texels": s.pos_inf_texels,
+            "neg_inf_texels": s.neg_inf_texels,
+            "negative_texels": s.negative_texels,
+            "solid_angle_weighted_mean": s.weighted_mean,
+            "brightest": { "texel": [s.brightest_texel.0, s.brightest_texel.1],
+                           "direction": s.brightest_direction, "value": s.brightest_value },
+        });
+        writeln!(out, "{}", serde_json::to_string_pretty(&v)?)?;
+        return Ok(());
+    }
+    let ch = ["R", "G", "B"];
+    writeln!(out, "file:      {}", path.display())?;
+    writeln!(
+        out,
+        "size:      {} x {} (aspect {:.4})",
+        probe.width,
+        probe.height,
+        f64::from(probe.width) / f64::from(probe.height)
+    )?;
+    writeln!(
+        out,
+        "channels:  {} ({})",
+        probe.source_channels,
+        if probe.source_channels == 4 {
+            "RGBA, alpha ignored"
+        } else {
+            "RGB"
+        }
+    )?;
+    for c in 0..3 {
+        writeln!(
+            out,
+            "{}:         min {:<14.6e} max {:<14.6e} mean {:.6e}",
+            ch[c], s.min[c], s.max[c], s.mean[c]
+        )?;
+    }
+    writeln!(out, "NaN texels:        {}", s.nan_texels)?;
+    writeln!(out, "+Inf texels:       {}", s.pos_inf_texels)?;
+    writeln!(out, "-Inf texels:       {}", s.neg_inf_texels)?;
+    writeln!(out, "negative texels:   {}", s.negative_texels)?;
+    let m = s.weighted_mean;
+    writeln!(
+        out,
+        "solid-angle-weighted mean radiance (negatives clamped to 0): {:.6e} {:.6e} {:.6e}",
+        m[0], m[1], m[2]
+    )?;
+    let d = s.brightest_direction;
+    let v = s.brightest_value;
+    writeln!(
+        out,
+        "brightest texel:   ({}, {}) direction ({:+.5}, {:+.5}, {:+.5}) value {:.6e} {:.6e} {:.6e}",
+        s.brightest_texel.0, s.brightest_texel.1, d[0], d[1], d[2], v[0], v[1], v[2]
+    )?;
+    Ok(())
+}

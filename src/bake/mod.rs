@@ -2,3 +2,4 @@
 //! sets, roughness per mip) is made here once, and every backend runs it.
 
 pub mod lut;
+pub mod metadata;

@@ -1,1 +1,121 @@
-//! The only module that touches files and formats.
+//! The only module that touches files and formats: probe decoders, container encoders
+//! and atomic writes.
+
+pub mod atomic;
+pub mod exr;
+pub mod hdr;
+pub mod ktx2;
+pub mod png;
+
+use crate::texture::Equirect;
+use crate::{Error, Result};
+use std::path::Path;
+
+/// Reads a probe, choosing the decoder from the file's magic bytes (not its name).
+///
+/// # Errors
+/// [`Error::Io`] if it cannot be read, [`Error::UnsupportedFormat`] if it is neither
+/// Radiance nor OpenEXR, [`Error::Decode`] if it is corrupt.
+pub fn read_probe(path: &Path) -> Result<Equirect> {
+    let mut head = [0u8; 4];
+    {
+        use std::io::Read;
+        let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        let n = f.read(&mut head).map_err(|e| Error::io(path, e))?;
+        if n < 2 {
+            return Err(Error::Decode {
+                path: path.to_path_buf(),
+                format: "probe",
+                reason: "file is empty or truncated".into(),
+            });
+        }
+    }
+    if head == [0x76, 0x2f, 0x31, 0x01] {
+        exr::read(path)
+    } else if head.starts_with(b"#?") {
+        hdr::read(path)
+    } else {
+        Err(Error::UnsupportedFormat {
+            path: path.to_path_buf(),
+            expected: "Radiance .hdr or OpenEXR .exr",
+        })
+    }
+}
+
+/// The output container, chosen by extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Container {
+    /// `.ktx2`
+    Ktx2,
+    /// `.png` (16-bit)
+    Png,
+    /// `.exr` (f32)
+    Exr,
+}
+
+impl Container {
+    /// The container for `path`'s extension.
+    ///
+    /// # Errors
+    /// [`Error::UnsupportedFormat`] for any other extension.
+    pub fn from_path(path: &Path) -> Result<Self> {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
+            Some("ktx2") => Ok(Container::Ktx2),
+            Some("png") => Ok(Container::Png),
+            Some("exr") => Ok(Container::Exr),
+            _ => Err(Error::UnsupportedFormat {
+                path: path.to_path_buf(),
+                expected: ".ktx2, .png or .exr",
+            }),
+        }
+    }
+}
+
+/// Writes a LUT to `path` in the container its extension names: KTX2 (`format` RG16F or
+/// RG32F, optional zstd), 16-bit PNG, or f32 EXR; metadata in each container's own
+/// key-value store. Atomic.
+///
+/// # Errors
+/// [`Error::UnsupportedFormat`] for another extension, [`Error::Encode`] if the values
+/// do not fit the container, [`Error::Io`] if writing fails.
+pub fn write_lut(
+    path: &Path,
+    lut: &crate::texture::BrdfLut,
+    metadata: &std::collections::BTreeMap<String, String>,
+    format: ktx2::KtxFormat,
+    zstd_level: Option<i32>,
+) -> Result<()> {
+    let pairs: Vec<(String, String)> = metadata
+        .iter()
+        .map(|(k, v)| (k.clone(), v.clone()))
+        .collect();
+    let bytes = match Container::from_path(path)? {
+        Container::Ktx2 => {
+            if format.input_channels() != 2 {
+                return Err(Error::invalid(
+                    "--format",
+                    format.name(),
+                    "a LUT is written as rg16f or rg32f",
+                ));
+            }
+            let tex = ktx2::KtxTexture {
+                format,
+                width: lut.width,
+                height: lut.height,
+                faces: 1,
+                levels: vec![lut.texels.iter().flatten().copied().collect()],
+                metadata: metadata.clone(),
+                zstd_level,
+            };
+            ktx2::encode(&tex)?.0
+        }
+        Container::Png => png::encode_rg16(lut.width, lut.height, &lut.texels, &pairs)?,
+        Container::Exr => exr::encode_rg(lut.width, lut.height, &lut.texels, &pairs)?,
+    };
+    atomic::write_atomic(path, &bytes)
+}

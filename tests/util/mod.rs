@@ -14,3 +14,27 @@ pub fn max_abs_diff(a: &[f64], b: &[f64]) -> (f64, usize) {
     }
     worst
 }
+
+pub mod tools;
+
+/// A fresh, empty folder under target/ for one test's files.
+pub fn test_dir(name: &str) -> std::path::PathBuf {
+    let d = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Path of a file in testdata/.
+pub fn testdata(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("testdata")
+        .join(name)
+}
+
+/// The three shared real probes.
+pub const PROBES: [&str; 3] = [
+    "blender_studio.exr",
+    "blender_sunset.hdr",
+    "pmndrs_apartment.exr",
+];

@@ -49,7 +49,7 @@ pub fn lut_texel(variant: LutVariant, n_dot_v: f64, r: f64, points: &[(f64, f64)
             Distribution::Charlie => charlie_polar_cdf(s, alpha),
         }
     };
-    let (xi1, xi2) = (cdf(theta1), cdf(theta2));
+    let xi1 = cdf(theta1);
     let polar = |xi: f64| match dist {
         Distribution::Ggx => sample_ggx_polar(xi, alpha),
         Distribution::Charlie => sample_charlie_polar(xi, alpha),

@@ -1,0 +1,97 @@
+//! Command-line arguments (clap derive) and their validation into typed settings:
+//! parse, then validate, then act.
+
+use clap::{Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+/// Bakes image-based-lighting assets from equirect HDR light probes.
+#[derive(Debug, Parser)]
+#[command(name = "iblbake", version, about, long_about = None, propagate_version = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Print a probe's size, channels, per-channel statistics, counts of NaN / Inf /
+    /// negative texels, solid-angle-weighted mean radiance and brightest texel.
+    Info {
+        /// The probe (Radiance .hdr or OpenEXR .exr, equirect).
+        probe: PathBuf,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Build a split-sum BRDF look-up table (docs/conventions.md, "Split-sum BRDF
+    /// look-up table"): x = NdotV, y = perceptual roughness, texel centres.
+    Lut {
+        /// Which integral: schlick (k = alpha/2), schlick-analytic (k = (r+1)^2/8),
+        /// smith, smith-correlated, multiscatter (R = B, G = A + B), charlie (sheen
+        /// albedo in R).
+        #[arg(long, default_value = "smith")]
+        variant: String,
+        /// Size: N (square) or WxH, each side 1..=16384.
+        #[arg(long, default_value = "128")]
+        size: String,
+        /// Output file; the extension picks the container: .ktx2, .png (16-bit), .exr (f32).
+        #[arg(short = 'o', long)]
+        output: PathBuf,
+        /// Pixel format of a .ktx2 output.
+        #[arg(long, value_enum, default_value_t = LutFormat::Rg16f)]
+        format: LutFormat,
+        /// Supercompress a .ktx2 output with zstd at this level (1..=22).
+        #[arg(long, value_parser = clap::value_parser!(i32).range(1..=22))]
+        zstd: Option<i32>,
+    },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum LutFormat {
+    /// R16G16_SFLOAT
+    Rg16f,
+    /// R32G32_SFLOAT
+    Rg32f,
+}
+
+/// Parses "N" or "WxH" with each side in 1..=max.
+pub fn parse_size(s: &str, max: u32) -> Result<(u32, u32), String> {
+    let parse = |t: &str| -> Result<u32, String> {
+        let v: u32 = t
+            .trim()
+            .parse()
+            .map_err(|_| format!("invalid size {s:?}: expected N or WxH"))?;
+        if v == 0 || v > max {
+            return Err(format!("invalid size {s:?}: each side must be 1..={max}"));
+        }
+        Ok(v)
+    };
+    match s.split_once(['x', 'X']) {
+        Some((w, h)) => Ok((parse(w)?, parse(h)?)),
+        None => {
+            let n = parse(s)?;
+            Ok((n, n))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes() {
+        assert_eq!(parse_size("128", 16384), Ok((128, 128)));
+        assert_eq!(parse_size("64x32", 16384), Ok((64, 32)));
+        assert!(parse_size("0", 16384).is_err());
+        assert!(parse_size("16385", 16384).is_err());
+        assert!(parse_size("12x", 16384).is_err());
+        assert!(parse_size("abc", 16384).is_err());
+    }
+
+    #[test]
+    fn cli_is_well_formed() {
+        use clap::CommandFactory;
+        Cli::command().debug_assert();
+    }
+}

@@ -1,0 +1,93 @@
+//! OpenEXR reader (every compression, f16/f32/u32, scanline or tiled, through the `exr`
+//! crate; the first layer with R, G and B channels, its largest resolution level) and
+//! the LUT writer (f32 R, G channels with the metadata as string attributes).
+
+use crate::texture::Equirect;
+use crate::Result;
+use std::path::Path;
+
+const FORMAT: &str = "OpenEXR";
+
+/// Reads the first RGB(A) layer of an EXR file at full resolution.
+///
+/// # Errors
+/// [`Error::Decode`] naming the file if it is not a readable EXR or has no R, G, B
+/// channels; [`Error::Io`] if it cannot be read.
+pub fn read(path: &Path) -> Result<Equirect> {
+    use exr::prelude::*;
+    let bytes = std::fs::read(path).map_err(|e| crate::Error::io(path, e))?;
+    let err = |reason: String| crate::Error::Decode {
+        path: path.to_path_buf(),
+        format: FORMAT,
+        reason,
+    };
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .rgba_channels(
+            |size, channels| {
+                let has_alpha = channels.3.is_some();
+                (
+                    size.width(),
+                    vec![[0.0f32; 3]; size.area()],
+                    if has_alpha { 4u8 } else { 3u8 },
+                )
+            },
+            |(w, texels, _), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
+                texels[pos.y() * *w + pos.x()] = [r, g, b];
+            },
+        )
+        .first_valid_layer()
+        .all_attributes()
+        .non_parallel()
+        .from_buffered(std::io::Cursor::new(&bytes))
+        .map_err(|e| err(e.to_string()))?;
+    let size = image.layer_data.size;
+    let (_, texels, channels) = image.layer_data.channel_data.pixels;
+    let (width, height) = (u32::try_from(size.width()), u32::try_from(size.height()));
+    let (Ok(width), Ok(height)) = (width, height) else {
+        return Err(err("image too large".into()));
+    };
+    Ok(Equirect {
+        width,
+        height,
+        source_channels: channels,
+        texels,
+    })
+}
+
+/// Encodes a two-channel f32 image (row 0 first) as EXR with string attributes.
+///
+/// # Errors
+/// [`Error::Encode`] if the exr crate fails.
+pub fn encode_rg(
+    width: u32,
+    height: u32,
+    texels: &[[f32; 2]],
+    attributes: &[(String, String)],
+) -> Result<Vec<u8>> {
+    use exr::prelude::*;
+    let (w, h) = (width as usize, height as usize);
+    let r: Vec<f32> = texels.iter().map(|t| t[0]).collect();
+    let g: Vec<f32> = texels.iter().map(|t| t[1]).collect();
+    let channels = AnyChannels::sort(smallvec::smallvec![
+        AnyChannel::new("R", FlatSamples::F32(r)),
+        AnyChannel::new("G", FlatSamples::F32(g)),
+    ]);
+    let mut attrs = LayerAttributes::default();
+    for (k, v) in attributes {
+        attrs.other.insert(
+            Text::from(k.as_str()),
+            AttributeValue::Text(Text::from(v.as_str())),
+        );
+    }
+    let layer = Layer::new((w, h), attrs, Encoding::SMALL_LOSSLESS, channels);
+    let image = Image::from_layer(layer);
+    let mut out = std::io::Cursor::new(Vec::new());
+    image
+        .write()
+        .non_parallel()
+        .to_buffered(&mut out)
+        .map_err(|e| crate::Error::encode(FORMAT, e.to_string()))?;
+    Ok(out.into_inner())
+}
