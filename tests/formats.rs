@@ -286,7 +286,7 @@ fn lut_containers_read_back() {
         .attributes
         .other
         .keys()
-        .any(|k| k.to_string() == "iblbake.lut.variant"));
+        .any(|k| k.eq("iblbake.lut.variant")));
     let chan = |name: &str| -> Vec<f32> {
         let c = layer
             .channel_data

@@ -11,7 +11,7 @@
 use iblbake::backend::cpu::brdf_lut::brdf_lut;
 use iblbake::bake::lut::{LutPlan, LutVariant};
 use iblbake::math::quadrature::GaussLegendre;
-use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+use std::f64::consts::{FRAC_PI_4, PI};
 
 struct Reference {
     gl: GaussLegendre,
@@ -52,13 +52,6 @@ impl Reference {
         left.extend(right.into_iter().rev());
         left.dedup();
         left
-    }
-
-    fn integrate(&self, edges: &[f64], mut f: impl FnMut(f64) -> f64) -> f64 {
-        edges
-            .windows(2)
-            .map(|s| self.gl.integrate(s[0], s[1], &mut f))
-            .sum()
     }
 
     /// Composite Gauss-Legendre of a vector-valued integrand over graded intervals.
@@ -305,6 +298,45 @@ fn lut_matches_reference_at_32_and_default_size() {
                 assert!(
                     err <= 2e-5,
                     "{variant} {size}: max error {err:e} at ({i}, {j})"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn lut_furnace_and_mirror_limit() {
+    // The white furnace: no variant reflects more than it receives, A + B <= 1; and as
+    // r -> 0 the lobe becomes a mirror with G -> 1, so A + B -> 1 (schlick-analytic keeps
+    // k = 1/8 at r = 0 and is excluded from that limit by design).
+    for variant in LutVariant::ALL {
+        if variant == LutVariant::Charlie {
+            continue;
+        }
+        let plan = LutPlan::new(64, 64, variant).unwrap();
+        let lut = brdf_lut(&plan);
+        let total = |t: [f32; 2]| {
+            if variant == LutVariant::Multiscatter {
+                t[1]
+            } else {
+                t[0] + t[1]
+            }
+        };
+        let worst = lut.texels.iter().map(|&t| total(t)).fold(0.0f32, f32::max);
+        assert!(worst <= 1.0 + 1e-6, "{variant}: A + B reaches {worst}");
+        println!("{variant}: max A + B over 64x64 = {worst:.6}");
+        if variant != LutVariant::SchlickAnalytic {
+            let points: Vec<_> = plan.lattice.points().collect();
+            for mu in [0.01, 0.1, 0.5, 0.9, 0.999] {
+                let t = iblbake::backend::cpu::brdf_lut::lut_texel(variant, mu, 1e-3, &points);
+                let t = if variant == LutVariant::Multiscatter {
+                    t[1]
+                } else {
+                    t[0] + t[1]
+                };
+                assert!(
+                    (t - 1.0).abs() < 1e-4,
+                    "{variant}: A + B = {t} at r = 1e-3, NdotV = {mu}"
                 );
             }
         }

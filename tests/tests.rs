@@ -2,5 +2,7 @@
 
 mod util;
 
+mod cli;
 mod formats;
 mod lut;
+mod probes;

@@ -50,6 +50,7 @@ fn run(cli: Cli) -> Result<()> {
             let variant: LutVariant = variant.parse()?;
             let (w, h) = args::parse_size(&size, MAX_SIZE).map_err(anyhow::Error::msg)?;
             iblbake::io::Container::from_path(&output)?;
+            check_output_folder(&output)?;
             let format = match format {
                 LutFormat::Rg16f => KtxFormat::Rg16f,
                 LutFormat::Rg32f => KtxFormat::Rg32f,
@@ -61,6 +62,20 @@ fn run(cli: Cli) -> Result<()> {
                 .with_context(|| format!("writing the {variant} LUT"))?;
             Ok(())
         }
+    }
+}
+
+/// Fails before any work if the output's folder does not exist.
+fn check_output_folder(output: &std::path::Path) -> Result<()> {
+    match output.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() && !dir.is_dir() => {
+            anyhow::bail!(
+                "{}: folder {} does not exist",
+                output.display(),
+                dir.display()
+            )
+        }
+        _ => Ok(()),
     }
 }
 
@@ -105,11 +120,11 @@ fn info(path: &std::path::Path, json: bool) -> Result<()> {
             "RGB"
         }
     )?;
-    for c in 0..3 {
+    for (c, name) in ch.iter().enumerate() {
         writeln!(
             out,
-            "{}:         min {:<14.6e} max {:<14.6e} mean {:.6e}",
-            ch[c], s.min[c], s.max[c], s.mean[c]
+            "{name}:         min {:<14.6e} max {:<14.6e} mean {:.6e}",
+            s.min[c], s.max[c], s.mean[c]
         )?;
     }
     writeln!(out, "NaN texels:        {}", s.nan_texels)?;

@@ -82,10 +82,10 @@ impl Equirect {
                 if t.iter().any(|c| c.is_nan()) {
                     nan += 1;
                 }
-                if t.iter().any(|&c| c == f32::INFINITY) {
+                if t.contains(&f32::INFINITY) {
                     pinf += 1;
                 }
-                if t.iter().any(|&c| c == f32::NEG_INFINITY) {
+                if t.contains(&f32::NEG_INFINITY) {
                     ninf += 1;
                 }
                 if t.iter().any(|&c| c.is_finite() && c < 0.0) {
