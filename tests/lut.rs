@@ -326,9 +326,9 @@ fn lut_furnace_and_mirror_limit() {
         assert!(worst <= 1.0 + 1e-6, "{variant}: A + B reaches {worst}");
         println!("{variant}: max A + B over 64x64 = {worst:.6}");
         if variant != LutVariant::SchlickAnalytic {
-            let points: Vec<_> = plan.lattice.points().collect();
+            let samples = plan.samples();
             for mu in [0.01, 0.1, 0.5, 0.9, 0.999] {
-                let t = iblbake::backend::cpu::brdf_lut::lut_texel(variant, mu, 1e-3, &points);
+                let t = iblbake::backend::cpu::brdf_lut::lut_texel(variant, mu, 1e-3, &samples);
                 let t = if variant == LutVariant::Multiscatter {
                     t[1]
                 } else {

@@ -18,6 +18,7 @@
 //! convergence holds (the measured worst error is in the test output and the README).
 
 use crate::math::sequence::FibonacciLattice;
+use std::f64::consts::PI;
 use crate::{Error, Result};
 use std::fmt;
 use std::str::FromStr;
@@ -191,6 +192,12 @@ impl LutPlan {
         })
     }
 
+    /// The sample set every backend integrates each texel with (see [`LutSamples`]).
+    #[must_use]
+    pub fn samples(&self) -> LutSamples {
+        LutSamples::from_lattice(&self.lattice)
+    }
+
     /// NdotV of column `i`: (i + 0.5) / width.
     #[must_use]
     pub fn n_dot_v(&self, i: u32) -> f64 {
@@ -201,5 +208,51 @@ impl LutPlan {
     #[must_use]
     pub fn perceptual_roughness(&self, j: u32) -> f64 {
         (f64::from(j) + 0.5) / f64::from(self.height)
+    }
+}
+
+/// One x of the lattice with its two points: after the tent transform, points i and
+/// N - 1 - i share x, so the per-x (polar angle) work is shared.
+#[derive(Clone, Debug)]
+pub struct SamplePair {
+    /// Smoothstep of x: t = 3x^2 - 2x^3.
+    pub t: f64,
+    /// Its derivative 6x(1 - x), the Jacobian.
+    pub dt: f64,
+    /// The two points' y in [0, 1].
+    pub y: [f64; 2],
+    /// cos(pi y) of each, for the full-azimuth segment.
+    pub cos_pi_y: [f64; 2],
+}
+
+/// The LUT's sample set, built once per plan and shared by every texel and backend.
+#[derive(Clone, Debug)]
+pub struct LutSamples {
+    /// Lattice size N (the sums are divided by it).
+    pub len: u32,
+    /// The floor(N / 2) pairs. For odd N the lattice's middle point sits at x = 1, where
+    /// the Jacobian dt vanishes, so it contributes exactly 0 and is left out.
+    pub pairs: Vec<SamplePair>,
+}
+
+impl LutSamples {
+    /// Groups a lattice into its tent pairs.
+    #[must_use]
+    pub fn from_lattice(lattice: &FibonacciLattice) -> Self {
+        let n = lattice.len();
+        let pairs = (0..n / 2)
+            .map(|i| {
+                let (x, ya) = lattice.point(i);
+                let (x2, yb) = lattice.point(n - 1 - i);
+                debug_assert!((x - x2).abs() < 1e-12, "tent pairs share x");
+                SamplePair {
+                    t: x * x * (3.0 - 2.0 * x),
+                    dt: 6.0 * x * (1.0 - x),
+                    y: [ya, yb],
+                    cos_pi_y: [(PI * ya).cos(), (PI * yb).cos()],
+                }
+            })
+            .collect();
+        LutSamples { len: n, pairs }
     }
 }
