@@ -18,8 +18,8 @@
 //! convergence holds (the measured worst error is in the test output and the README).
 
 use crate::math::sequence::FibonacciLattice;
-use std::f64::consts::PI;
 use crate::{Error, Result};
+use std::f64::consts::PI;
 use std::fmt;
 use std::str::FromStr;
 
@@ -143,15 +143,16 @@ pub const MAX_SIZE: u32 = 16384;
 /// Default LUT side.
 pub const DEFAULT_SIZE: u32 = 128;
 
-/// Lattice points per live segment per texel, per NDF. Chosen from the measured error:
-/// the smallest Fibonacci sizes whose worst texel error over every variant at 32^2 and
-/// 128^2 stays below 2e-5 with a margin (see the LUT accuracy test's printout). Charlie
-/// needs more: at grazing NdotV and small roughness its albedo reaches ~18, with its peak
+/// Lattice points per live segment per texel, per NDF. Chosen from the measured error
+/// (the LUT accuracy test's printout) as the smallest Fibonacci sizes whose worst texel
+/// error over every variant at 32^2 and 128^2 stays well below 2e-5: GGX 1597 gave
+/// 2.3e-5, 4181 gives 3.4e-6. Charlie needs more (10946 gave 2.3e-5, 17711 gives
+/// 6.1e-6): at grazing NdotV and small roughness its albedo reaches ~18, with its peak
 /// against the horizon cut.
 #[must_use]
 pub fn lattice_points(distribution: Distribution) -> u32 {
     match distribution {
-        Distribution::Ggx => 6765,
+        Distribution::Ggx => 4181,
         Distribution::Charlie => 17711,
     }
 }

@@ -56,7 +56,9 @@ pub fn lut_texel(variant: LutVariant, n_dot_v: f64, r: f64, samples: &LutSamples
     let cot_v = n_dot_v / sin_v;
     let (ln_t1, ln_t2) = (theta1.ln(), theta2.ln());
     let (ln_d1, ln_d2) = ((FRAC_PI_2 - theta1).ln(), (FRAC_PI_2 - theta2).ln());
-    let term = |s: f64, c: f64, cos_phi: f64| half_vector_term(variant, n_dot_v, sin_v, alpha, r, s, c, cos_phi);
+    let term = |s: f64, c: f64, cos_phi: f64| {
+        half_vector_term(variant, n_dot_v, sin_v, alpha, r, s, c, cos_phi)
+    };
     let mut sum = [0.0f64; 2];
     for pair in &samples.pairs {
         // Both segments map x through the smoothstep t = 3x^2 - 2x^3 (dt = 6x(1 - x) dx),
@@ -84,14 +86,22 @@ pub fn lut_texel(variant: LutVariant, n_dot_v: f64, r: f64, samples: &LutSamples
             Distribution::Ggx => {
                 let theta = (ln_t1 + (ln_t2 - ln_t1) * t).exp();
                 let (s, c) = theta.sin_cos();
-                (s, c, 2.0 * PI * d_ggx(c, alpha) * c * s * theta * (ln_t2 - ln_t1))
+                (
+                    s,
+                    c,
+                    2.0 * PI * d_ggx(c, alpha) * c * s * theta * (ln_t2 - ln_t1),
+                )
             }
             // Charlie: uniform in ln(pi/2 - theta), for the same reason at the other
             // end: its peak sits at pi/2 with width sqrt(alpha), and 1/(n.h) grows there.
             Distribution::Charlie => {
                 let delta = (ln_d2 + (ln_d1 - ln_d2) * t).exp();
                 let (c, s) = delta.sin_cos();
-                (s, c, 2.0 * PI * d_charlie(c, alpha) * c * s * delta * (ln_d1 - ln_d2))
+                (
+                    s,
+                    c,
+                    2.0 * PI * d_charlie(c, alpha) * c * s * delta * (ln_d1 - ln_d2),
+                )
             }
         };
         let cos_phi_max = (-cot_v * (c * c - s * s) / (2.0 * s * c)).clamp(-1.0, 1.0);
