@@ -2,6 +2,7 @@
 
 mod util;
 
+mod bake;
 mod cli;
 mod formats;
 mod lut;

@@ -3,3 +3,5 @@
 
 pub mod lut;
 pub mod metadata;
+pub mod plan;
+pub mod probe;

@@ -8,6 +8,7 @@ pub mod brdf;
 pub mod direction;
 pub mod quadrature;
 pub mod sequence;
+pub mod sh;
 pub mod solid_angle;
 
 pub use glam::DVec3;

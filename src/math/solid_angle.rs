@@ -18,6 +18,14 @@ fn face_area_integral(a: f64, b: f64) -> f64 {
     (a * b).atan2((1.0 + a * a + b * b).sqrt())
 }
 
+/// Exact solid angle (sr) of the face rectangle [a0, a1] x [b0, b1] (face coordinates
+/// in [-1, 1]).
+#[must_use]
+pub fn cube_rect_solid_angle(a0: f64, a1: f64, b0: f64, b1: f64) -> f64 {
+    face_area_integral(a1, b1) - face_area_integral(a0, b1) - face_area_integral(a1, b0)
+        + face_area_integral(a0, b0)
+}
+
 /// Exact solid angle (sr) of texel (`i`, `j`) of an `n` x `n` cube face.
 #[must_use]
 pub fn cube_texel_solid_angle(i: u32, j: u32, n: u32) -> f64 {

@@ -1,7 +1,9 @@
 //! CPU-side data types shared by every stage and backend. No I/O here.
 
+pub mod cubemap;
 pub mod equirect;
 pub mod lut;
 
+pub use cubemap::Cubemap;
 pub use equirect::{Equirect, ProbeStats};
 pub use lut::BrdfLut;

@@ -1,0 +1,170 @@
+//! The specular plan: mip sizes and the perceptual roughness of each mip, decided once
+//! for every backend (contract, "Specular cube").
+
+use crate::{Error, Result};
+use std::fmt;
+use std::str::FromStr;
+
+/// How mip level m of M maps to perceptual roughness r.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum RoughnessMapping {
+    /// The contract's default: r = m / (M - 1).
+    Linear,
+    /// Filament's fit: m / (M - 1) = r (2 - r), so r = 1 - sqrt(1 - m / (M - 1)).
+    Filament,
+}
+
+impl RoughnessMapping {
+    /// Perceptual roughness of level `m` of `levels`.
+    #[must_use]
+    pub fn perceptual_roughness(self, m: u32, levels: u32) -> f64 {
+        if levels <= 1 {
+            return 0.0;
+        }
+        let s = f64::from(m) / f64::from(levels - 1);
+        match self {
+            RoughnessMapping::Linear => s,
+            RoughnessMapping::Filament => 1.0 - (1.0 - s).max(0.0).sqrt(),
+        }
+    }
+
+    /// Name for the command line and metadata.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            RoughnessMapping::Linear => "linear",
+            RoughnessMapping::Filament => "filament",
+        }
+    }
+
+    /// The formula, for metadata and manifests.
+    #[must_use]
+    pub fn formula(self) -> &'static str {
+        match self {
+            RoughnessMapping::Linear => "r = m / (M - 1), alpha = r^2",
+            RoughnessMapping::Filament => "m / (M - 1) = r (2 - r), alpha = r^2",
+        }
+    }
+}
+
+impl fmt::Display for RoughnessMapping {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for RoughnessMapping {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "linear" => Ok(RoughnessMapping::Linear),
+            "filament" => Ok(RoughnessMapping::Filament),
+            _ => Err(Error::invalid(
+                "--roughness-map",
+                s,
+                "expected linear or filament",
+            )),
+        }
+    }
+}
+
+/// One specular mip.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpecularLevel {
+    /// Face size in texels.
+    pub size: u32,
+    /// Perceptual roughness r.
+    pub perceptual_roughness: f64,
+    /// GGX alpha = r^2.
+    pub alpha: f64,
+}
+
+/// The specular cube's levels, level 0 first.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpecularPlan {
+    /// Roughness per mip.
+    pub mapping: RoughnessMapping,
+    /// Every level.
+    pub levels: Vec<SpecularLevel>,
+}
+
+impl SpecularPlan {
+    /// Levels from `face_size` halving down to `min_face` (both powers of two,
+    /// `min_face <= face_size`): 256 -> 16 gives 5 levels.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for sizes that are not powers of two, above 16384,
+    /// or a `min_face` above `face_size`.
+    pub fn new(face_size: u32, min_face: u32, mapping: RoughnessMapping) -> Result<Self> {
+        for (name, v) in [("--size", face_size), ("--min-face", min_face)] {
+            if !v.is_power_of_two() || v > crate::bake::lut::MAX_SIZE {
+                return Err(Error::invalid(
+                    name,
+                    v,
+                    "must be a power of two in 1..=16384",
+                ));
+            }
+        }
+        if min_face > face_size {
+            return Err(Error::invalid(
+                "--min-face",
+                min_face,
+                format!("must not exceed --size {face_size}"),
+            ));
+        }
+        let count = face_size.trailing_zeros() - min_face.trailing_zeros() + 1;
+        let levels = (0..count)
+            .map(|m| {
+                let r = mapping.perceptual_roughness(m, count);
+                SpecularLevel {
+                    size: face_size >> m,
+                    perceptual_roughness: r,
+                    alpha: r * r,
+                }
+            })
+            .collect();
+        Ok(SpecularPlan { mapping, levels })
+    }
+
+    /// "r0 r1 ..." for metadata.
+    #[must_use]
+    pub fn roughness_list(&self) -> String {
+        self.levels
+            .iter()
+            .map(|l| format!("{:.6}", l.perceptual_roughness))
+            .collect::<Vec<_>>()
+            .join(" ")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_plan_has_five_levels_linear() {
+        let p = SpecularPlan::new(256, 16, RoughnessMapping::Linear).unwrap();
+        let sizes: Vec<u32> = p.levels.iter().map(|l| l.size).collect();
+        assert_eq!(sizes, [256, 128, 64, 32, 16]);
+        let r: Vec<f64> = p.levels.iter().map(|l| l.perceptual_roughness).collect();
+        assert_eq!(r, [0.0, 0.25, 0.5, 0.75, 1.0]);
+        assert_eq!(p.levels[2].alpha, 0.25);
+    }
+
+    #[test]
+    fn filament_mapping_inverts_its_fit() {
+        for m in 0..5 {
+            let r = RoughnessMapping::Filament.perceptual_roughness(m, 5);
+            assert!((r * (2.0 - r) - f64::from(m) / 4.0).abs() < 1e-12);
+        }
+        assert!(SpecularPlan::new(100, 16, RoughnessMapping::Linear).is_err());
+        assert!(SpecularPlan::new(16, 32, RoughnessMapping::Linear).is_err());
+        assert_eq!(
+            SpecularPlan::new(16, 16, RoughnessMapping::Linear)
+                .unwrap()
+                .levels[0]
+                .perceptual_roughness,
+            0.0
+        );
+    }
+}

@@ -1,0 +1,75 @@
+//! Probe validation and preparation (contract, "Directions and the equirect probe"):
+//! the aspect must be 2:1 (within one texel), NaN and +-Inf are an error unless the user
+//! asks to sanitise, negative values are clamped to 0 and counted.
+
+use crate::texture::Equirect;
+use crate::{Error, Result};
+use std::path::Path;
+
+/// What preparing the probe changed.
+#[derive(Clone, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct ProbeReport {
+    /// Channel values below 0 set to 0.
+    pub negatives_clamped: u64,
+    /// Non-finite channel values replaced (only with `sanitize`).
+    pub non_finite_replaced: u64,
+}
+
+/// Checks and cleans `probe` in place. With `sanitize`, NaN becomes 0, +Inf the largest
+/// finite value of the probe, -Inf 0.
+///
+/// # Errors
+/// [`Error::InvalidInput`] naming `path` for a wrong aspect, a probe smaller than 4 x 2,
+/// or non-finite texels without `sanitize` (with their count and the first one).
+pub fn prepare(probe: &mut Equirect, path: &Path, sanitize: bool) -> Result<ProbeReport> {
+    let bad = |reason: String| Error::InvalidInput {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let (w, h) = (probe.width, probe.height);
+    if w.abs_diff(2 * h) > 1 {
+        return Err(bad(format!(
+            "an equirect probe must be 2:1 (within one texel); this one is {w}x{h}"
+        )));
+    }
+    if w < 4 || h < 2 {
+        return Err(bad(format!(
+            "probe is {w}x{h}; the smallest supported is 4x2"
+        )));
+    }
+    let mut report = ProbeReport::default();
+    let non_finite = probe
+        .texels
+        .iter()
+        .enumerate()
+        .filter(|(_, t)| t.iter().any(|c| !c.is_finite()));
+    let (count, first) = non_finite.fold((0u64, None), |(n, f), (i, _)| (n + 1, f.or(Some(i))));
+    if let Some(first) = first {
+        if !sanitize {
+            let (x, y) = (first as u32 % w, first as u32 / w);
+            return Err(bad(format!(
+                "{count} texels hold NaN or Inf (first at x={x}, y={y}: {:?}); pass --sanitize to replace them (NaN and -Inf by 0, +Inf by the largest finite value)",
+                probe.texels[first]
+            )));
+        }
+        let max_finite = probe
+            .texels
+            .iter()
+            .flatten()
+            .filter(|c| c.is_finite())
+            .fold(0.0f32, |m, &c| m.max(c));
+        for c in probe.texels.iter_mut().flatten() {
+            if !c.is_finite() {
+                report.non_finite_replaced += 1;
+                *c = if *c == f32::INFINITY { max_finite } else { 0.0 };
+            }
+        }
+    }
+    for c in probe.texels.iter_mut().flatten() {
+        if *c < 0.0 {
+            report.negatives_clamped += 1;
+            *c = 0.0;
+        }
+    }
+    Ok(report)
+}

@@ -1,0 +1,188 @@
+//! Analytic tests of the reference bake (`backend::cpu::reference`): furnace, face
+//! orientation, energy, and the exact SH projection against an independent quadrature.
+
+use iblbake::backend::cpu::reference;
+use iblbake::bake::plan::{RoughnessMapping, SpecularPlan};
+use iblbake::math::direction::{cube_texel_direction, equirect_texel_direction, CubeFace};
+use iblbake::math::solid_angle::{cube_texel_solid_angle, equirect_texel_solid_angle};
+use iblbake::texture::{Cubemap, Equirect};
+
+fn probe_from(w: u32, h: u32, f: impl Fn(glam::DVec3) -> [f32; 3]) -> Equirect {
+    let texels = (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .map(|(x, y)| f(equirect_texel_direction(x, y, w, h)))
+        .collect();
+    Equirect {
+        width: w,
+        height: h,
+        source_channels: 3,
+        texels,
+    }
+}
+
+fn octant(d: glam::DVec3) -> usize {
+    usize::from(d.x > 0.0) | usize::from(d.y > 0.0) << 1 | usize::from(d.z > 0.0) << 2
+}
+
+#[test]
+fn furnace_constant_probe_stays_constant_everywhere() {
+    let c = [0.75f32, 2.0, 1e3];
+    let probe = probe_from(64, 32, |_| c);
+    let plan = SpecularPlan::new(16, 4, RoughnessMapping::Linear).unwrap();
+    let mut cubes = vec![reference::area_resample(&probe, 16)];
+    for level in &plan.levels[1..] {
+        cubes.push(reference::specular(&probe, level));
+    }
+    cubes.push(reference::irradiance(&probe, 8));
+    for (m, cube) in cubes.iter().enumerate() {
+        for t in &cube.texels {
+            for ch in 0..3 {
+                let rel = (t[ch] / c[ch] - 1.0).abs();
+                assert!(rel < 1e-6, "cube {m}: {t:?} vs {c:?}");
+            }
+        }
+    }
+    let sh = reference::sh9_exact(&probe);
+    for ch in 0..3 {
+        assert!(
+            (sh[0][ch] * 0.282095 / f64::from(c[ch]) - 1.0).abs() < 1e-5,
+            "{sh:?}"
+        );
+        for k in 1..9 {
+            assert!(sh[k][ch].abs() < 1e-9 * f64::from(c[ch]), "k={k}: {sh:?}");
+        }
+    }
+}
+
+#[test]
+fn octant_probe_proves_every_face_orientation() {
+    let probe = probe_from(256, 128, |d| [octant(d) as f32 + 1.0, 0.0, 0.0]);
+    let size = 16;
+    let cube = reference::area_resample(&probe, size);
+    for face in CubeFace::ALL {
+        // The centre of each face quadrant lies well inside one octant.
+        for (i, j) in [(3, 3), (12, 3), (3, 12), (12, 12)] {
+            let d = cube_texel_direction(face, i, j, size);
+            let want = octant(d) as f32 + 1.0;
+            let got = cube.get(face, i, j)[0];
+            assert_eq!(
+                got,
+                want,
+                "face {} texel ({i}, {j}) looks along {d:?}",
+                face.name()
+            );
+        }
+    }
+}
+
+fn cube_energy(cube: &Cubemap) -> [f64; 3] {
+    let mut e = [0.0; 3];
+    for (k, t) in cube.texels.iter().enumerate() {
+        let n = cube.size;
+        let (i, j) = (k as u32 % n, (k as u32 / n) % n);
+        let dw = cube_texel_solid_angle(i, j, n);
+        for c in 0..3 {
+            e[c] += f64::from(t[c]) * dw;
+        }
+    }
+    e
+}
+
+#[test]
+fn irradiance_conserves_energy_and_level_0_too() {
+    // A sun of 50 000 nits in a 0.5-degree disc over a sky gradient.
+    let sun = glam::DVec3::new(0.3, 0.6, 0.5).normalize();
+    let probe = probe_from(512, 256, |d| {
+        if d.dot(sun) > (0.25f64.to_radians()).cos() {
+            [50_000.0; 3]
+        } else {
+            [0.5 + 0.5 * d.y.max(0.0) as f32, 0.7, 1.0]
+        }
+    });
+    let mut probe_e = [0.0; 3];
+    for y in 0..probe.height {
+        let dw = equirect_texel_solid_angle(y, probe.width, probe.height);
+        for x in 0..probe.width {
+            let t = probe.texels[(y * probe.width + x) as usize];
+            for c in 0..3 {
+                probe_e[c] += f64::from(t[c]) * dw;
+            }
+        }
+    }
+    let irr = reference::irradiance(&probe, 16);
+    let level0 = reference::area_resample(&probe, 64);
+    for (name, cube) in [("irradiance", &irr), ("level 0", &level0)] {
+        let e = cube_energy(cube);
+        for c in 0..3 {
+            let rel = (e[c] / probe_e[c] - 1.0).abs();
+            println!("{name} energy ratio channel {c}: {:.6}", e[c] / probe_e[c]);
+            assert!(rel < 1e-3, "{name} channel {c}: {} vs {}", e[c], probe_e[c]);
+        }
+    }
+    assert!(irr
+        .texels
+        .iter()
+        .flatten()
+        .all(|v| v.is_finite() && *v >= 0.0));
+}
+
+#[test]
+fn sh9_exact_matches_an_independent_quadrature() {
+    // A gradient with known SH: L = 1 + y has c_0 = 4 pi Y0 / Y0^2 ... checked via the
+    // independent midpoint quadrature on 8 x 8 sub-samples of every texel.
+    let probe = probe_from(128, 64, |d| {
+        [
+            1.0 + d.y as f32,
+            (d.x * d.z) as f32 + 0.5,
+            (d.z * d.z) as f32,
+        ]
+    });
+    let exact = reference::sh9_exact(&probe);
+    let numeric = reference::sh9_midpoint(&probe, 8);
+    for k in 0..9 {
+        for c in 0..3 {
+            assert!(
+                (exact[k][c] - numeric[k][c]).abs() < 1e-4,
+                "k={k} c={c}: {} vs {}",
+                exact[k][c],
+                numeric[k][c]
+            );
+        }
+    }
+    // L = 1 + y: c_1 = (2/3) / 0.488603 (to the texel-centre discretisation), c_0 = 1 / Y0.
+    assert!(
+        (exact[1][0] - (2.0 / 3.0) / 0.488603).abs() < 2e-3,
+        "{}",
+        exact[1][0]
+    );
+    assert!(
+        (exact[0][0] - 1.0 / 0.282095).abs() < 2e-3,
+        "{}",
+        exact[0][0]
+    );
+}
+
+#[test]
+fn specular_reference_is_finite_on_a_sun_and_sharpens_with_roughness() {
+    let sun = glam::DVec3::new(0.0, 0.5, 1.0).normalize();
+    let probe = probe_from(256, 128, |d| {
+        if d.dot(sun) > 0.999 {
+            [50_000.0; 3]
+        } else {
+            [1.0; 3]
+        }
+    });
+    let plan = SpecularPlan::new(16, 2, RoughnessMapping::Linear).unwrap();
+    let mut peaks = vec![];
+    for level in &plan.levels[1..] {
+        let cube = reference::specular(&probe, level);
+        assert!(cube
+            .texels
+            .iter()
+            .flatten()
+            .all(|v| v.is_finite() && *v >= 0.0));
+        peaks.push(cube.texels.iter().map(|t| t[0]).fold(0.0f32, f32::max));
+    }
+    // Rougher mips spread the sun: the peak falls monotonically.
+    assert!(peaks.windows(2).all(|p| p[1] < p[0]), "{peaks:?}");
+}
