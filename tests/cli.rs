@@ -159,3 +159,184 @@ fn help_shows_defaults() {
         "{out}"
     );
 }
+
+/// Writes an RGB f32 EXR probe of `w` x `h` from `f(x, y)`.
+fn write_probe(path: &Path, w: usize, h: usize, f: impl Fn(usize, usize) -> [f32; 3] + Sync) {
+    use exr::prelude::*;
+    write_rgb_file(path, w, h, |x, y| {
+        let v = f(x, y);
+        (v[0], v[1], v[2])
+    })
+    .unwrap();
+}
+
+fn ktx_level0_rgba16f(bytes: &[u8]) -> Vec<f32> {
+    let r = ::ktx2::Reader::new(bytes).unwrap();
+    let l = r.levels().next().unwrap();
+    l.data
+        .chunks_exact(2)
+        .map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32())
+        .collect()
+}
+
+#[test]
+fn bake_writes_every_output_valid_and_deterministic() {
+    let dir = util::test_dir("cli_bake");
+    write_probe(&dir.join("const.exr"), 32, 16, |_, _| [0.5, 1.0, 2.0]);
+    let args = [
+        "bake",
+        "const.exr",
+        "--size",
+        "16",
+        "--min-face",
+        "4",
+        "--irradiance-size",
+        "4",
+    ];
+    let run = |out: &str, threads: &str| {
+        let o = Command::new(env!("CARGO_BIN_EXE_iblbake"))
+            .args(args)
+            .args(["-o", out])
+            .env("RAYON_NUM_THREADS", threads)
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(o.stdout.is_empty(), "quiet without --json");
+    };
+    run("one", "1");
+    run("two", "2");
+    let names = [
+        "specular.ktx2",
+        "irradiance.ktx2",
+        "sh9.json",
+        "brdf_schlick.png",
+        "brdf_schlick.ktx2",
+        "brdf_smith.png",
+        "brdf_smith.ktx2",
+        "ibl.gltf.json",
+        "ibl.x3d",
+    ];
+    for name in names {
+        let a =
+            std::fs::read(dir.join("one").join(name)).unwrap_or_else(|_| panic!("{name} missing"));
+        let b = std::fs::read(dir.join("two").join(name)).unwrap();
+        assert!(a == b, "{name} differs between 1 and 2 threads");
+    }
+    let left: Vec<_> = std::fs::read_dir(dir.join("one")).unwrap().collect();
+    assert_eq!(left.len(), names.len(), "no temporary files remain");
+    if let Some(v) = tools::ktx2check() {
+        for name in names.iter().filter(|n| n.ends_with(".ktx2")) {
+            tools::validate_ktx2(&v, &dir.join("one").join(name)).unwrap();
+        }
+    }
+    // Furnace through the whole pipeline: every texel of every level holds the constant.
+    let spec = std::fs::read(dir.join("one/specular.ktx2")).unwrap();
+    let reader = ::ktx2::Reader::new(&spec[..]).unwrap();
+    assert_eq!(reader.header().level_count, 3);
+    for level in reader.levels() {
+        for t in level.data.chunks_exact(8) {
+            let v: Vec<f32> = t
+                .chunks_exact(2)
+                .map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32())
+                .collect();
+            assert_eq!(v, [0.5, 1.0, 2.0, 1.0]);
+        }
+    }
+    let irr = ktx_level0_rgba16f(&std::fs::read(dir.join("one/irradiance.ktx2")).unwrap());
+    assert!(irr.chunks_exact(4).all(|t| t == [0.5, 1.0, 2.0, 1.0]));
+    let kv: Vec<String> = reader
+        .key_value_data()
+        .map(|(k, _)| k.to_string())
+        .collect();
+    for key in [
+        "iblbake.quantity",
+        "iblbake.roughness.mapping",
+        "iblbake.roughness.per_mip",
+        "iblbake.source.sha256",
+        "iblbake.settings",
+    ] {
+        assert!(kv.iter().any(|k| k == key), "specular.ktx2 lacks {key}");
+    }
+    let sh: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("one/sh9.json")).unwrap()).unwrap();
+    let c0 = sh["coefficients"][0][1].as_f64().unwrap();
+    assert!((c0 * 0.282095 - 1.0).abs() < 1e-5, "c0 = {c0}");
+    let gltf: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("one/ibl.gltf.json")).unwrap()).unwrap();
+    let light = &gltf["extensions"]["XYZ_image_based_lighting"]["lights"]["env_light"];
+    assert_eq!(light["type"], "ibl_pbr");
+    assert_eq!(gltf["images"]["env_specular_img"]["uri"], "specular.ktx2");
+    assert_eq!(gltf["scenes"]["default_scene"]["ibl"][0], "env_light");
+    let x3d = std::fs::read_to_string(dir.join("one/ibl.x3d")).unwrap();
+    assert!(
+        x3d.contains("<PhysicalEnvironmentLight>") && x3d.contains("containerField=\"specular\"")
+    );
+}
+
+#[test]
+fn bake_skips_what_is_not_asked_and_rejects_bad_probes() {
+    let dir = util::test_dir("cli_bake_errors");
+    write_probe(&dir.join("ok.exr"), 16, 8, |x, _| [x as f32, 1.0, 1.0]);
+    let o = iblbake(
+        &["bake", "ok.exr", "-o", "sh_only", "--outputs", "sh"],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let names: Vec<_> = std::fs::read_dir(dir.join("sh_only"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names, ["sh9.json"]);
+    write_probe(&dir.join("wide.exr"), 48, 16, |_, _| [1.0; 3]);
+    write_probe(&dir.join("nan.exr"), 16, 8, |x, y| {
+        if (x, y) == (3, 2) {
+            [f32::NAN, 0.0, 0.0]
+        } else {
+            [1.0; 3]
+        }
+    });
+    let cases: &[(&[&str], &str)] = &[
+        (&["bake", "wide.exr", "-o", "o1"], "2:1"),
+        (&["bake", "nan.exr", "-o", "o2"], "x=3, y=2"),
+        (
+            &["bake", "ok.exr", "-o", "o3", "--size", "100"],
+            "power of two",
+        ),
+        (
+            &["bake", "ok.exr", "-o", "o4", "--outputs", "specular,foo"],
+            "--outputs",
+        ),
+        (
+            &["bake", "ok.exr", "-o", "o5", "--quality", "default"],
+            "not built yet",
+        ),
+        (
+            &["bake", "ok.exr", "-o", "o6", "--roughness-map", "unity"],
+            "--roughness-map",
+        ),
+        (&["bake", "ok.exr", "-o", "missing/o7"], "missing"),
+    ];
+    for (args, needle) in cases {
+        let o = iblbake(args, &dir);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err:?} lacks {needle:?}");
+    }
+    for d in ["o1", "o2", "o3", "o4", "o5", "o6"] {
+        assert!(!dir.join(d).exists(), "{d} was created for a failed bake");
+    }
+    let o = iblbake(
+        &[
+            "bake",
+            "nan.exr",
+            "-o",
+            "o8",
+            "--sanitize",
+            "--outputs",
+            "sh",
+        ],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+}

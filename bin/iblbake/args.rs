@@ -23,6 +23,43 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Bake a probe into the specular cube, irradiance cube, SH9, the Schlick and Smith
+    /// LUTs and the glTF / X3D manifests (docs/conventions.md).
+    Bake {
+        /// The probe (Radiance .hdr or OpenEXR .exr, equirect 2:1).
+        probe: PathBuf,
+        /// Output folder (created if missing).
+        #[arg(short = 'o', long)]
+        output: PathBuf,
+        /// Specular level-0 face size (power of two).
+        #[arg(long, default_value_t = 256)]
+        size: u32,
+        /// Smallest specular face; mips run from --size down to it.
+        #[arg(long, default_value_t = 16)]
+        min_face: u32,
+        /// Irradiance cube face size.
+        #[arg(long, default_value_t = 32)]
+        irradiance_size: u32,
+        /// Roughness per mip: linear (r = m/(M-1)) or filament (m/(M-1) = r(2-r)).
+        #[arg(long, default_value = "linear")]
+        roughness_map: String,
+        /// Pixel format of the cubes.
+        #[arg(long, value_enum, default_value_t = CubeFormat::Rgba16f)]
+        format: CubeFormat,
+        /// What to bake, comma-separated.
+        #[arg(long, default_value = "specular,irradiance,sh,lut,manifest")]
+        outputs: String,
+        /// How: reference (f64 brute force over every probe texel; small probes). The
+        /// fast presets draft, default and high are not built yet.
+        #[arg(long, default_value = "reference")]
+        quality: String,
+        /// Replace NaN and -Inf by 0 and +Inf by the largest finite value instead of failing.
+        #[arg(long)]
+        sanitize: bool,
+        /// Print a JSON summary (files, sizes, stage times, warnings) on stdout.
+        #[arg(long)]
+        json: bool,
+    },
     /// Build a split-sum BRDF look-up table (docs/conventions.md, "Split-sum BRDF
     /// look-up table"): x = NdotV, y = perceptual roughness, texel centres.
     Lut {
@@ -44,6 +81,18 @@ pub enum Command {
         #[arg(long, value_parser = clap::value_parser!(i32).range(1..=22))]
         zstd: Option<i32>,
     },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum CubeFormat {
+    /// R16G16B16A16_SFLOAT
+    Rgba16f,
+    /// R32G32B32A32_SFLOAT
+    Rgba32f,
+    /// E5B9G9R9_UFLOAT_PACK32 (shared exponent)
+    Rgb9e5,
+    /// B10G11R11_UFLOAT_PACK32
+    B10g11r11,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]

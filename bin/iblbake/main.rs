@@ -4,7 +4,7 @@
 mod args;
 
 use anyhow::{Context, Result};
-use args::{Cli, Command, LutFormat};
+use args::{Cli, Command, CubeFormat, LutFormat};
 use clap::Parser;
 use iblbake::bake::lut::{LutPlan, LutVariant, MAX_SIZE};
 use iblbake::io::ktx2::KtxFormat;
@@ -39,6 +39,89 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Info { probe, json } => info(&probe, json),
+        Command::Bake {
+            probe,
+            output,
+            size,
+            min_face,
+            irradiance_size,
+            roughness_map,
+            format,
+            outputs,
+            quality,
+            sanitize,
+            json,
+        } => {
+            use iblbake::bake::pipeline::{BakeSettings, OutputSet, Quality};
+            use iblbake::bake::plan::{RoughnessMapping, SpecularPlan};
+            // Validate every argument before reading the probe.
+            let mapping: RoughnessMapping = roughness_map.parse()?;
+            let plan = SpecularPlan::new(size, min_face, mapping)?;
+            if irradiance_size == 0 || irradiance_size > MAX_SIZE {
+                anyhow::bail!(
+                    "invalid --irradiance-size {irradiance_size}: must be 1..={MAX_SIZE}"
+                );
+            }
+            let settings = BakeSettings {
+                face_size: size,
+                min_face,
+                irradiance_size,
+                mapping,
+                format: match format {
+                    CubeFormat::Rgba16f => KtxFormat::Rgba16f,
+                    CubeFormat::Rgba32f => KtxFormat::Rgba32f,
+                    CubeFormat::Rgb9e5 => KtxFormat::Rgb9e5,
+                    CubeFormat::B10g11r11 => KtxFormat::B10g11r11,
+                },
+                outputs: outputs.parse::<OutputSet>()?,
+                quality: quality.parse::<Quality>()?,
+                sanitize,
+            };
+            check_output_folder(&output)?;
+            let t = std::time::Instant::now();
+            let mut equirect = iblbake::io::read_probe(&probe)?;
+            let decode_s = t.elapsed().as_secs_f64();
+            let probe_report = iblbake::bake::probe::prepare(&mut equirect, &probe, sanitize)?;
+            let hash = iblbake::io::bake::sha256_file(&probe)?;
+            let mut products = iblbake::bake::pipeline::compute(&equirect, &settings, &plan)?;
+            products
+                .stage_seconds
+                .insert(0, ("decode".into(), decode_s));
+            if !output.is_dir() {
+                std::fs::create_dir(&output).with_context(|| {
+                    format!("{}: cannot create the output folder", output.display())
+                })?;
+            }
+            let t = std::time::Instant::now();
+            let (files, mut warnings) =
+                iblbake::io::bake::write_bake(&output, &products, &settings, &plan, &hash)?;
+            products
+                .stage_seconds
+                .push(("write".into(), t.elapsed().as_secs_f64()));
+            if probe_report.negatives_clamped > 0 {
+                warnings.push(format!(
+                    "{}: {} negative channel values clamped to 0",
+                    probe.display(),
+                    probe_report.negatives_clamped
+                ));
+            }
+            for w in &warnings {
+                eprintln!("iblbake: warning: {w}");
+            }
+            if json {
+                let v = serde_json::json!({
+                    "probe": probe.display().to_string(),
+                    "source_sha256": hash,
+                    "settings": settings.describe(),
+                    "files": files,
+                    "stage_seconds": products.stage_seconds,
+                    "probe_report": probe_report,
+                    "warnings": warnings,
+                });
+                println!("{}", serde_json::to_string_pretty(&v)?);
+            }
+            Ok(())
+        }
         Command::Lut {
             variant,
             size,

@@ -2,6 +2,8 @@
 //! sets, roughness per mip) is made here once, and every backend runs it.
 
 pub mod lut;
+pub mod manifest;
 pub mod metadata;
+pub mod pipeline;
 pub mod plan;
 pub mod probe;

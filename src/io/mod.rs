@@ -2,6 +2,7 @@
 //! and atomic writes.
 
 pub mod atomic;
+pub mod bake;
 pub mod exr;
 pub mod hdr;
 pub mod ktx2;

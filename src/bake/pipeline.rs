@@ -1,0 +1,231 @@
+//! The bake: settings, what to produce, and the computation of every product in memory
+//! (writing them is `io::write_bake`).
+
+use crate::backend::cpu::{brdf_lut, reference};
+use crate::bake::lut::{LutPlan, LutVariant};
+use crate::bake::plan::{RoughnessMapping, SpecularPlan};
+use crate::io::ktx2::KtxFormat;
+use crate::texture::{BrdfLut, Cubemap, Equirect};
+use crate::{Error, Result};
+use std::str::FromStr;
+use std::time::Instant;
+
+/// One thing `bake` can produce.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Output {
+    /// specular.ktx2
+    Specular,
+    /// irradiance.ktx2
+    Irradiance,
+    /// sh9.json
+    Sh,
+    /// brdf_schlick.{png,ktx2}, brdf_smith.{png,ktx2}
+    Lut,
+    /// ibl.gltf.json, ibl.x3d
+    Manifest,
+}
+
+impl Output {
+    /// Every output, in `--outputs` order.
+    pub const ALL: [Output; 5] = [
+        Output::Specular,
+        Output::Irradiance,
+        Output::Sh,
+        Output::Lut,
+        Output::Manifest,
+    ];
+
+    /// The `--outputs` name.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        ["specular", "irradiance", "sh", "lut", "manifest"][self as usize]
+    }
+}
+
+/// A set of outputs.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct OutputSet(pub std::collections::BTreeSet<Output>);
+
+impl OutputSet {
+    /// Whether `o` is asked for.
+    #[must_use]
+    pub fn has(&self, o: Output) -> bool {
+        self.0.contains(&o)
+    }
+}
+
+impl FromStr for OutputSet {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        let mut set = std::collections::BTreeSet::new();
+        for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+            let o = Output::ALL.into_iter().find(|o| o.name() == part).ok_or_else(|| {
+                Error::invalid("--outputs", part, "expected a comma-separated list of specular, irradiance, sh, lut, manifest")
+            })?;
+            set.insert(o);
+        }
+        if set.is_empty() {
+            return Err(Error::invalid("--outputs", s, "names no output"));
+        }
+        Ok(OutputSet(set))
+    }
+}
+
+/// How the integrals are evaluated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Quality {
+    /// f64 brute force over every probe texel (`backend::cpu::reference`).
+    Reference,
+}
+
+impl FromStr for Quality {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "reference" => Ok(Quality::Reference),
+            "draft" | "default" | "high" => Err(Error::invalid(
+                "--quality",
+                s,
+                "the fast presets are not built yet; only `reference` (exact, for small probes) is available",
+            )),
+            _ => Err(Error::invalid("--quality", s, "expected reference (draft, default, high: not built yet)")),
+        }
+    }
+}
+
+/// Everything that decides the bake's result.
+#[derive(Clone, Debug)]
+pub struct BakeSettings {
+    /// Specular level-0 face size.
+    pub face_size: u32,
+    /// Smallest specular face.
+    pub min_face: u32,
+    /// Irradiance face size.
+    pub irradiance_size: u32,
+    /// Roughness per mip.
+    pub mapping: RoughnessMapping,
+    /// Cube pixel format.
+    pub format: KtxFormat,
+    /// What to produce.
+    pub outputs: OutputSet,
+    /// How.
+    pub quality: Quality,
+    /// Replace NaN / Inf instead of failing.
+    pub sanitize: bool,
+}
+
+impl BakeSettings {
+    /// The settings as one line for metadata and manifests.
+    #[must_use]
+    pub fn describe(&self) -> String {
+        let outs: Vec<_> = self.outputs.0.iter().map(|o| o.name()).collect();
+        format!(
+            "size={} min-face={} irradiance-size={} roughness-map={} format={} quality={:?} sanitize={} outputs={}",
+            self.face_size,
+            self.min_face,
+            self.irradiance_size,
+            self.mapping,
+            self.format.name(),
+            self.quality,
+            self.sanitize,
+            outs.join(",")
+        )
+    }
+}
+
+/// What the bake computed.
+#[derive(Clone, Debug, Default)]
+pub struct BakeProducts {
+    /// Specular mips, level 0 first.
+    pub specular: Vec<Cubemap>,
+    /// The irradiance cube.
+    pub irradiance: Option<Cubemap>,
+    /// SH9 irradiance coefficients (contract basis), RGB.
+    pub sh9: Option<[[f64; 3]; 9]>,
+    /// The two LUTs (Schlick, Smith).
+    pub luts: Vec<BrdfLut>,
+    /// (stage, seconds).
+    pub stage_seconds: Vec<(String, f64)>,
+}
+
+/// Largest brute-force work (sample evaluations) the reference accepts, about a few
+/// minutes on 2 cores.
+pub const REFERENCE_BUDGET: f64 = 2e10;
+
+/// Computes every asked-for product of a prepared probe.
+///
+/// # Errors
+/// [`Error::InvalidParameter`] for inconsistent sizes, or a reference bake too large to
+/// finish in minutes (with the estimate).
+pub fn compute(
+    probe: &Equirect,
+    settings: &BakeSettings,
+    plan: &SpecularPlan,
+) -> Result<BakeProducts> {
+    let outs = &settings.outputs;
+    let texels = f64::from(probe.width) * f64::from(probe.height);
+    let mut work = 0.0;
+    if outs.has(Output::Specular) {
+        for l in &plan.levels[1..] {
+            let sub = ((2.0 * std::f64::consts::PI / f64::from(probe.height) / l.alpha.max(1e-6))
+                .ceil())
+            .clamp(1.0, 16.0);
+            work += 6.0 * f64::from(l.size).powi(2) * texels * sub * sub;
+        }
+    }
+    if outs.has(Output::Irradiance) {
+        work += 6.0 * f64::from(settings.irradiance_size).powi(2) * texels;
+    }
+    if work > REFERENCE_BUDGET {
+        return Err(Error::invalid(
+            "--quality",
+            "reference",
+            format!(
+                "the brute-force reference needs ~{work:.1e} evaluations for a {}x{} probe into a {} cube (limit {REFERENCE_BUDGET:.0e}); use a smaller probe or --size",
+                probe.width, probe.height, settings.face_size
+            ),
+        ));
+    }
+    let mut p = BakeProducts::default();
+    let mut stages = Vec::new();
+    let mut timed =
+        |name: &str, t: Instant| stages.push((name.to_string(), t.elapsed().as_secs_f64()));
+    if outs.has(Output::Specular) {
+        let t = Instant::now();
+        let mut cubes = vec![reference::area_resample(probe, settings.face_size)];
+        timed("specular level 0 (area resample)", t);
+        for (m, level) in plan.levels.iter().enumerate().skip(1) {
+            let t = Instant::now();
+            cubes.push(reference::specular(probe, level));
+            timed(
+                &format!("specular level {m} (r = {:.3})", level.perceptual_roughness),
+                t,
+            );
+        }
+        p.specular = cubes;
+    }
+    if outs.has(Output::Irradiance) {
+        let t = Instant::now();
+        p.irradiance = Some(reference::irradiance(probe, settings.irradiance_size));
+        timed("irradiance", t);
+    }
+    if outs.has(Output::Sh) || outs.has(Output::Manifest) {
+        let t = Instant::now();
+        p.sh9 = Some(reference::sh9_exact(probe));
+        timed("sh9", t);
+    }
+    if outs.has(Output::Lut) {
+        for variant in [LutVariant::Schlick, LutVariant::Smith] {
+            let t = Instant::now();
+            let plan = LutPlan::new(
+                crate::bake::lut::DEFAULT_SIZE,
+                crate::bake::lut::DEFAULT_SIZE,
+                variant,
+            )?;
+            p.luts.push(brdf_lut::brdf_lut(&plan));
+            timed(&format!("lut {variant}"), t);
+        }
+    }
+    p.stage_seconds = stages;
+    Ok(p)
+}
