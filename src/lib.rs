@@ -10,6 +10,7 @@
 
 pub mod backend;
 pub mod bake;
+pub mod compare;
 pub mod error;
 pub mod io;
 pub mod math;

@@ -186,3 +186,78 @@ fn specular_reference_is_finite_on_a_sun_and_sharpens_with_roughness() {
     // Rougher mips spread the sun: the peak falls monotonically.
     assert!(peaks.windows(2).all(|p| p[1] < p[0]), "{peaks:?}");
 }
+
+fn fast_vs_reference(name: &str, probe: &Equirect, face: u32, preset: iblbake::bake::fast::Preset) {
+    use iblbake::backend::cpu::specular::{irradiance, prefilter_level, split_sun, SourcePyramid};
+    use iblbake::bake::fast::FastPlan;
+    let plan = SpecularPlan::new(face, 4, RoughnessMapping::Linear).unwrap();
+    let fast = FastPlan::new(&plan, preset);
+    let (rest, sun) = split_sun(probe, &fast);
+    let pyramid = SourcePyramid::new(&rest, fast.source_size);
+    for (m, level) in plan.levels.iter().enumerate().skip(1) {
+        let got = prefilter_level(&pyramid, &sun, level, &fast.levels[m]);
+        let want = reference::specular(probe, level);
+        let e = iblbake::compare::cube_error(&got, &want);
+        println!(
+            "{name} {preset:?} mip {m} (r={:.2}, near {} far {}): rel-RMSE {:.3}% p99 {:.3}% max ratio {:.3} (sun texels {})",
+            level.perceptual_roughness,
+            fast.levels[m].near_size,
+            fast.levels[m].far_size,
+            100.0 * e.rel_rmse,
+            100.0 * e.p99_rel,
+            e.max_ratio,
+            sun.len()
+        );
+        assert!(
+            e.rel_rmse <= 0.01,
+            "{name} mip {m}: rel-RMSE {}",
+            e.rel_rmse
+        );
+        assert!(e.p99_rel <= 0.05, "{name} mip {m}: p99 {}", e.p99_rel);
+        assert!(
+            e.max_ratio <= 2.0,
+            "{name} mip {m}: firefly ratio {}",
+            e.max_ratio
+        );
+    }
+    let got = irradiance(&pyramid, &sun, 8, &fast);
+    let want = reference::irradiance(probe, 8);
+    let e = iblbake::compare::cube_error(&got, &want);
+    println!(
+        "{name} {preset:?} irradiance: rel-RMSE {:.3}% p99 {:.3}%",
+        100.0 * e.rel_rmse,
+        100.0 * e.p99_rel
+    );
+    assert!(
+        e.rel_rmse <= 0.005,
+        "{name} irradiance: rel-RMSE {}",
+        e.rel_rmse
+    );
+}
+
+#[test]
+fn fast_path_matches_the_reference_on_a_sun_and_a_real_probe() {
+    use iblbake::bake::fast::Preset;
+    let sun = glam::DVec3::new(0.3, 0.6, 0.5).normalize();
+    let synthetic = probe_from(256, 128, |d| {
+        if d.dot(sun) > (0.25f64.to_radians()).cos() || d.dot(sun) > 0.9999 {
+            [50_000.0; 3]
+        } else {
+            [
+                0.5 + 0.5 * d.y.max(0.0) as f32,
+                0.7,
+                1.0 + (d.x as f32).max(0.0),
+            ]
+        }
+    });
+    fast_vs_reference("sun", &synthetic, 64, Preset::Default);
+    let mut apartment =
+        iblbake::io::read_probe(&crate::util::testdata("pmndrs_apartment.exr")).unwrap();
+    iblbake::bake::probe::prepare(&mut apartment, std::path::Path::new("apartment"), false)
+        .unwrap();
+    fast_vs_reference("apartment", &apartment, 64, Preset::Default);
+    // A real sun: blender_sunset peaks at 6496 in a few texels.
+    let mut sunset = iblbake::io::read_probe(&crate::util::testdata("blender_sunset.hdr")).unwrap();
+    iblbake::bake::probe::prepare(&mut sunset, std::path::Path::new("sunset"), false).unwrap();
+    fast_vs_reference("sunset", &sunset, 32, Preset::Default);
+}

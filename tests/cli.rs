@@ -308,8 +308,8 @@ fn bake_skips_what_is_not_asked_and_rejects_bad_probes() {
             "--outputs",
         ),
         (
-            &["bake", "ok.exr", "-o", "o5", "--quality", "default"],
-            "not built yet",
+            &["bake", "ok.exr", "-o", "o5", "--quality", "best"],
+            "--quality",
         ),
         (
             &["bake", "ok.exr", "-o", "o6", "--roughness-map", "unity"],

@@ -49,9 +49,9 @@ pub enum Command {
         /// What to bake, comma-separated.
         #[arg(long, default_value = "specular,irradiance,sh,lut,manifest")]
         outputs: String,
-        /// How: reference (f64 brute force over every probe texel; small probes). The
-        /// fast presets draft, default and high are not built yet.
-        #[arg(long, default_value = "reference")]
+        /// How: draft, default or high (the fast path; see README for their measured
+        /// error), or reference (f64 brute force over every probe texel; small probes).
+        #[arg(long, default_value = "default")]
         quality: String,
         /// Replace NaN and -Inf by 0 and +Inf by the largest finite value instead of failing.
         #[arg(long)]

@@ -1,7 +1,8 @@
 //! The bake: settings, what to produce, and the computation of every product in memory
 //! (writing them is `io::write_bake`).
 
-use crate::backend::cpu::{brdf_lut, reference};
+use crate::backend::cpu::{brdf_lut, reference, specular};
+use crate::bake::fast::{FastPlan, Preset};
 use crate::bake::lut::{LutPlan, LutVariant};
 use crate::bake::plan::{RoughnessMapping, SpecularPlan};
 use crate::io::ktx2::KtxFormat;
@@ -74,8 +75,21 @@ impl FromStr for OutputSet {
 /// How the integrals are evaluated.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Quality {
+    /// The fast path with one of its presets (`bake::fast`).
+    Fast(Preset),
     /// f64 brute force over every probe texel (`backend::cpu::reference`).
     Reference,
+}
+
+impl Quality {
+    /// Name on the command line.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Quality::Fast(p) => p.name(),
+            Quality::Reference => "reference",
+        }
+    }
 }
 
 impl FromStr for Quality {
@@ -83,12 +97,14 @@ impl FromStr for Quality {
     fn from_str(s: &str) -> Result<Self> {
         match s {
             "reference" => Ok(Quality::Reference),
-            "draft" | "default" | "high" => Err(Error::invalid(
+            "draft" => Ok(Quality::Fast(Preset::Draft)),
+            "default" => Ok(Quality::Fast(Preset::Default)),
+            "high" => Ok(Quality::Fast(Preset::High)),
+            _ => Err(Error::invalid(
                 "--quality",
                 s,
-                "the fast presets are not built yet; only `reference` (exact, for small probes) is available",
+                "expected draft, default, high or reference",
             )),
-            _ => Err(Error::invalid("--quality", s, "expected reference (draft, default, high: not built yet)")),
         }
     }
 }
@@ -120,13 +136,13 @@ impl BakeSettings {
     pub fn describe(&self) -> String {
         let outs: Vec<_> = self.outputs.0.iter().map(|o| o.name()).collect();
         format!(
-            "size={} min-face={} irradiance-size={} roughness-map={} format={} quality={:?} sanitize={} outputs={}",
+            "size={} min-face={} irradiance-size={} roughness-map={} format={} quality={} sanitize={} outputs={}",
             self.face_size,
             self.min_face,
             self.irradiance_size,
             self.mapping,
             self.format.name(),
-            self.quality,
+            self.quality.name(),
             self.sanitize,
             outs.join(",")
         )
@@ -152,16 +168,11 @@ pub struct BakeProducts {
 /// minutes on 2 cores.
 pub const REFERENCE_BUDGET: f64 = 2e10;
 
-/// Computes every asked-for product of a prepared probe.
-///
-/// # Errors
-/// [`Error::InvalidParameter`] for inconsistent sizes, or a reference bake too large to
-/// finish in minutes (with the estimate).
-pub fn compute(
+fn check_reference_budget(
     probe: &Equirect,
     settings: &BakeSettings,
     plan: &SpecularPlan,
-) -> Result<BakeProducts> {
+) -> Result<()> {
     let outs = &settings.outputs;
     let texels = f64::from(probe.width) * f64::from(probe.height);
     let mut work = 0.0;
@@ -186,28 +197,87 @@ pub fn compute(
             ),
         ));
     }
+    Ok(())
+}
+
+/// Computes every asked-for product of a prepared probe.
+///
+/// # Errors
+/// [`Error::InvalidParameter`] for inconsistent sizes, or a reference bake too large to
+/// finish in minutes (with the estimate).
+pub fn compute(
+    probe: &Equirect,
+    settings: &BakeSettings,
+    plan: &SpecularPlan,
+) -> Result<BakeProducts> {
+    let outs = &settings.outputs;
     let mut p = BakeProducts::default();
     let mut stages = Vec::new();
     let mut timed =
         |name: &str, t: Instant| stages.push((name.to_string(), t.elapsed().as_secs_f64()));
-    if outs.has(Output::Specular) {
-        let t = Instant::now();
-        let mut cubes = vec![reference::area_resample(probe, settings.face_size)];
-        timed("specular level 0 (area resample)", t);
-        for (m, level) in plan.levels.iter().enumerate().skip(1) {
+    match settings.quality {
+        Quality::Reference => {
+            check_reference_budget(probe, settings, plan)?;
+            if outs.has(Output::Specular) {
+                let t = Instant::now();
+                let mut cubes = vec![reference::area_resample(probe, settings.face_size)];
+                timed("specular level 0 (area resample)", t);
+                for (m, level) in plan.levels.iter().enumerate().skip(1) {
+                    let t = Instant::now();
+                    cubes.push(reference::specular(probe, level));
+                    timed(
+                        &format!("specular level {m} (r = {:.3})", level.perceptual_roughness),
+                        t,
+                    );
+                }
+                p.specular = cubes;
+            }
+            if outs.has(Output::Irradiance) {
+                let t = Instant::now();
+                p.irradiance = Some(reference::irradiance(probe, settings.irradiance_size));
+                timed("irradiance", t);
+            }
+        }
+        Quality::Fast(preset) if outs.has(Output::Specular) || outs.has(Output::Irradiance) => {
+            let fast = FastPlan::new(plan, preset);
             let t = Instant::now();
-            cubes.push(reference::specular(probe, level));
+            let (rest, sun) = specular::split_sun(probe, &fast);
+            let pyramid = specular::SourcePyramid::new(&rest, fast.source_size);
             timed(
-                &format!("specular level {m} (r = {:.3})", level.perceptual_roughness),
+                &format!("source pyramid ({} sparse bright texels)", sun.len()),
                 t,
             );
+            if outs.has(Output::Specular) {
+                let t = Instant::now();
+                let mut cubes = vec![reference::area_resample(probe, settings.face_size)];
+                timed("specular level 0 (area resample)", t);
+                for (m, level) in plan.levels.iter().enumerate().skip(1) {
+                    let t = Instant::now();
+                    cubes.push(specular::prefilter_level(
+                        &pyramid,
+                        &sun,
+                        level,
+                        &fast.levels[m],
+                    ));
+                    timed(
+                        &format!("specular level {m} (r = {:.3})", level.perceptual_roughness),
+                        t,
+                    );
+                }
+                p.specular = cubes;
+            }
+            if outs.has(Output::Irradiance) {
+                let t = Instant::now();
+                p.irradiance = Some(specular::irradiance(
+                    &pyramid,
+                    &sun,
+                    settings.irradiance_size,
+                    &fast,
+                ));
+                timed("irradiance", t);
+            }
         }
-        p.specular = cubes;
-    }
-    if outs.has(Output::Irradiance) {
-        let t = Instant::now();
-        p.irradiance = Some(reference::irradiance(probe, settings.irradiance_size));
-        timed("irradiance", t);
+        Quality::Fast(_) => {}
     }
     if outs.has(Output::Sh) || outs.has(Output::Manifest) {
         let t = Instant::now();

@@ -2,3 +2,4 @@
 
 pub mod brdf_lut;
 pub mod reference;
+pub mod specular;
