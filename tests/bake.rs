@@ -187,57 +187,83 @@ fn specular_reference_is_finite_on_a_sun_and_sharpens_with_roughness() {
     assert!(peaks.windows(2).all(|p| p[1] < p[0]), "{peaks:?}");
 }
 
-fn fast_vs_reference(name: &str, probe: &Equirect, face: u32, preset: iblbake::bake::fast::Preset) {
+/// Every preset against the reference on one probe; the default and high presets must
+/// meet the bars (per mip rel-RMSE <= 1 %, p99 <= 5 %, no texel above 2x the reference;
+/// irradiance rel-RMSE <= 0.5 % and energy to 0.1 %), draft is reported.
+fn fast_vs_reference(name: &str, probe: &Equirect, face: u32) {
     use iblbake::backend::cpu::specular::{irradiance, prefilter_level, split_sun, SourcePyramid};
-    use iblbake::bake::fast::FastPlan;
+    use iblbake::bake::fast::{FastPlan, Preset};
     let plan = SpecularPlan::new(face, 4, RoughnessMapping::Linear).unwrap();
-    let fast = FastPlan::new(&plan, preset);
-    let (rest, sun) = split_sun(probe, &fast);
-    let pyramid = SourcePyramid::new(&rest, fast.source_size);
-    for (m, level) in plan.levels.iter().enumerate().skip(1) {
-        let got = prefilter_level(&pyramid, &sun, level, &fast.levels[m]);
-        let want = reference::specular(probe, level);
-        let e = iblbake::compare::cube_error(&got, &want);
+    let want: Vec<Cubemap> = plan
+        .levels
+        .iter()
+        .skip(1)
+        .map(|l| reference::specular(probe, l))
+        .collect();
+    let want_irr = reference::irradiance(probe, 8);
+    for preset in [Preset::Draft, Preset::Default, Preset::High] {
+        let strict = preset != Preset::Draft;
+        let fast = FastPlan::new(&plan, preset);
+        let (rest, sun) = split_sun(probe, &fast);
+        let pyramid = SourcePyramid::new(&rest, fast.source_size);
+        for (m, level) in plan.levels.iter().enumerate().skip(1) {
+            let got = prefilter_level(&pyramid, &sun, level, &fast.levels[m]);
+            let e = iblbake::compare::cube_error(&got, &want[m - 1]);
+            println!(
+                "{name} {preset:?} mip {m} (r={:.2}, near {} far {}): rel-RMSE {:.3}% p99 {:.3}% max ratio {:.3} (sparse texels {})",
+                level.perceptual_roughness,
+                fast.levels[m].near_size,
+                fast.levels[m].far_size,
+                100.0 * e.rel_rmse,
+                100.0 * e.p99_rel,
+                e.max_ratio,
+                sun.len()
+            );
+            if strict {
+                assert!(
+                    e.rel_rmse <= 0.01,
+                    "{name} {preset:?} mip {m}: rel-RMSE {}",
+                    e.rel_rmse
+                );
+                assert!(
+                    e.p99_rel <= 0.05,
+                    "{name} {preset:?} mip {m}: p99 {}",
+                    e.p99_rel
+                );
+            }
+            assert!(
+                e.max_ratio <= 2.0,
+                "{name} {preset:?} mip {m}: firefly ratio {}",
+                e.max_ratio
+            );
+        }
+        let got = irradiance(&pyramid, &sun, 8, &fast);
+        let e = iblbake::compare::cube_error(&got, &want_irr);
+        let (eg, ew) = (cube_energy(&got), cube_energy(&want_irr));
         println!(
-            "{name} {preset:?} mip {m} (r={:.2}, near {} far {}): rel-RMSE {:.3}% p99 {:.3}% max ratio {:.3} (sun texels {})",
-            level.perceptual_roughness,
-            fast.levels[m].near_size,
-            fast.levels[m].far_size,
+            "{name} {preset:?} irradiance: rel-RMSE {:.3}% p99 {:.3}% energy ratio {:.5}",
             100.0 * e.rel_rmse,
             100.0 * e.p99_rel,
-            e.max_ratio,
-            sun.len()
+            eg[1] / ew[1]
         );
-        assert!(
-            e.rel_rmse <= 0.01,
-            "{name} mip {m}: rel-RMSE {}",
-            e.rel_rmse
-        );
-        assert!(e.p99_rel <= 0.05, "{name} mip {m}: p99 {}", e.p99_rel);
-        assert!(
-            e.max_ratio <= 2.0,
-            "{name} mip {m}: firefly ratio {}",
-            e.max_ratio
-        );
+        if strict {
+            assert!(
+                e.rel_rmse <= 0.005,
+                "{name} {preset:?} irradiance: rel-RMSE {}",
+                e.rel_rmse
+            );
+            for c in 0..3 {
+                assert!(
+                    (eg[c] / ew[c] - 1.0).abs() <= 1e-3,
+                    "{name} {preset:?} irradiance energy channel {c}"
+                );
+            }
+        }
     }
-    let got = irradiance(&pyramid, &sun, 8, &fast);
-    let want = reference::irradiance(probe, 8);
-    let e = iblbake::compare::cube_error(&got, &want);
-    println!(
-        "{name} {preset:?} irradiance: rel-RMSE {:.3}% p99 {:.3}%",
-        100.0 * e.rel_rmse,
-        100.0 * e.p99_rel
-    );
-    assert!(
-        e.rel_rmse <= 0.005,
-        "{name} irradiance: rel-RMSE {}",
-        e.rel_rmse
-    );
 }
 
 #[test]
 fn fast_path_matches_the_reference_on_a_sun_and_a_real_probe() {
-    use iblbake::bake::fast::Preset;
     let sun = glam::DVec3::new(0.3, 0.6, 0.5).normalize();
     let synthetic = probe_from(256, 128, |d| {
         if d.dot(sun) > (0.25f64.to_radians()).cos() || d.dot(sun) > 0.9999 {
@@ -250,14 +276,17 @@ fn fast_path_matches_the_reference_on_a_sun_and_a_real_probe() {
             ]
         }
     });
-    fast_vs_reference("sun", &synthetic, 64, Preset::Default);
+    fast_vs_reference("sun", &synthetic, 64);
     let mut apartment =
         iblbake::io::read_probe(&crate::util::testdata("pmndrs_apartment.exr")).unwrap();
     iblbake::bake::probe::prepare(&mut apartment, std::path::Path::new("apartment"), false)
         .unwrap();
-    fast_vs_reference("apartment", &apartment, 64, Preset::Default);
+    fast_vs_reference("apartment", &apartment, 64);
     // A real sun: blender_sunset peaks at 6496 in a few texels.
     let mut sunset = iblbake::io::read_probe(&crate::util::testdata("blender_sunset.hdr")).unwrap();
     iblbake::bake::probe::prepare(&mut sunset, std::path::Path::new("sunset"), false).unwrap();
-    fast_vs_reference("sunset", &sunset, 32, Preset::Default);
+    fast_vs_reference("sunset", &sunset, 32);
+    let mut studio = iblbake::io::read_probe(&crate::util::testdata("blender_studio.exr")).unwrap();
+    iblbake::bake::probe::prepare(&mut studio, std::path::Path::new("studio"), false).unwrap();
+    fast_vs_reference("studio", &studio, 32);
 }

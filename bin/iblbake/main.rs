@@ -83,7 +83,25 @@ fn run(cli: Cli) -> Result<()> {
             let decode_s = t.elapsed().as_secs_f64();
             let probe_report = iblbake::bake::probe::prepare(&mut equirect, &probe, sanitize)?;
             let hash = iblbake::io::bake::sha256_file(&probe)?;
-            let mut products = iblbake::bake::pipeline::compute(&equirect, &settings, &plan)?;
+            // Progress on stderr only when it is a terminal: a build system sees nothing.
+            let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
+            let done = std::cell::Cell::new(0usize);
+            let total = expected_stages(&settings, &plan);
+            let progress = |stage: &str| {
+                if tty {
+                    done.set(done.get() + 1);
+                    let n = done.get().min(total);
+                    let bar: String = (0..20)
+                        .map(|k| if k * total < 20 * n { '#' } else { '.' })
+                        .collect();
+                    eprint!("\r\x1b[2K[{bar}] {n}/{total} {stage}");
+                }
+            };
+            let mut products =
+                iblbake::bake::pipeline::compute(&equirect, &settings, &plan, &progress)?;
+            if tty {
+                eprintln!();
+            }
             products
                 .stage_seconds
                 .insert(0, ("decode".into(), decode_s));
@@ -146,6 +164,27 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// Number of progress steps `compute` reports for these settings.
+fn expected_stages(
+    settings: &iblbake::bake::pipeline::BakeSettings,
+    plan: &iblbake::bake::plan::SpecularPlan,
+) -> usize {
+    use iblbake::bake::pipeline::{Output, Quality};
+    let o = &settings.outputs;
+    let cubes = o.has(Output::Specular) || o.has(Output::Irradiance);
+    let fast_pyramid = usize::from(cubes && settings.quality != Quality::Reference);
+    let spec = if o.has(Output::Specular) {
+        plan.levels.len()
+    } else {
+        0
+    };
+    fast_pyramid
+        + spec
+        + usize::from(o.has(Output::Irradiance))
+        + usize::from(o.has(Output::Sh) || o.has(Output::Manifest))
+        + if o.has(Output::Lut) { 2 } else { 0 }
 }
 
 /// Fails before any work if the output's folder does not exist.

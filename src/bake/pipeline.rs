@@ -200,7 +200,8 @@ fn check_reference_budget(
     Ok(())
 }
 
-/// Computes every asked-for product of a prepared probe.
+/// Computes every asked-for product of a prepared probe; `progress` hears the name of
+/// each stage (and specular mip) as it completes.
 ///
 /// # Errors
 /// [`Error::InvalidParameter`] for inconsistent sizes, or a reference bake too large to
@@ -209,12 +210,15 @@ pub fn compute(
     probe: &Equirect,
     settings: &BakeSettings,
     plan: &SpecularPlan,
+    progress: &dyn Fn(&str),
 ) -> Result<BakeProducts> {
     let outs = &settings.outputs;
     let mut p = BakeProducts::default();
     let mut stages = Vec::new();
-    let mut timed =
-        |name: &str, t: Instant| stages.push((name.to_string(), t.elapsed().as_secs_f64()));
+    let mut timed = |name: &str, t: Instant| {
+        progress(name);
+        stages.push((name.to_string(), t.elapsed().as_secs_f64()));
+    };
     match settings.quality {
         Quality::Reference => {
             check_reference_budget(probe, settings, plan)?;
