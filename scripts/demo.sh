@@ -6,6 +6,5 @@ cd "$(dirname "$0")/.."
 cargo build --release --locked
 mkdir -p out
 ./target/release/iblbake info testdata/pmndrs_apartment.exr
-./target/release/iblbake lut --variant smith --size 128 -o out/brdf_smith.ktx2
-./target/release/iblbake lut --variant schlick --size 128 -o out/brdf_schlick.png
+./target/release/iblbake bake testdata/pmndrs_apartment.exr -o out --json
 ls -l out/
