@@ -9,6 +9,10 @@ fn iblbake(args: &[&str], cwd: &Path) -> Output {
     Command::new(env!("CARGO_BIN_EXE_iblbake"))
         .args(args)
         .current_dir(cwd)
+        .env(
+            "IBLBAKE_CACHE_DIR",
+            Path::new(env!("CARGO_TARGET_TMPDIR")).join("lut-cache"),
+        )
         .output()
         .expect("binary runs")
 }
@@ -198,6 +202,7 @@ fn bake_writes_every_output_valid_and_deterministic() {
             .args(args)
             .args(["-o", out])
             .env("RAYON_NUM_THREADS", threads)
+            .env("IBLBAKE_CACHE_DIR", dir.join("cache"))
             .current_dir(&dir)
             .output()
             .unwrap();
@@ -206,6 +211,11 @@ fn bake_writes_every_output_valid_and_deterministic() {
     };
     run("one", "1");
     run("two", "2");
+    // A third run from a damaged LUT cache still writes the same files.
+    for e in std::fs::read_dir(dir.join("cache")).unwrap() {
+        std::fs::write(e.unwrap().path(), b"garbage").unwrap();
+    }
+    run("three", "2");
     let names = [
         "specular.ktx2",
         "irradiance.ktx2",
@@ -221,7 +231,12 @@ fn bake_writes_every_output_valid_and_deterministic() {
         let a =
             std::fs::read(dir.join("one").join(name)).unwrap_or_else(|_| panic!("{name} missing"));
         let b = std::fs::read(dir.join("two").join(name)).unwrap();
-        assert!(a == b, "{name} differs between 1 and 2 threads");
+        assert!(
+            a == b,
+            "{name} differs between 1 and 2 threads (second run from the LUT cache)"
+        );
+        let c = std::fs::read(dir.join("three").join(name)).unwrap();
+        assert!(a == c, "{name} differs after a damaged LUT cache");
     }
     let left: Vec<_> = std::fs::read_dir(dir.join("one")).unwrap().collect();
     assert_eq!(left.len(), names.len(), "no temporary files remain");

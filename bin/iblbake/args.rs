@@ -59,6 +59,10 @@ pub enum Command {
         /// Print a JSON summary (files, sizes, stage times, warnings) on stdout.
         #[arg(long)]
         json: bool,
+        /// Build the LUTs instead of reusing them from the cache (IBLBAKE_CACHE_DIR, else
+        /// $XDG_CACHE_HOME/iblbake, else ~/.cache/iblbake). Outputs are identical either way.
+        #[arg(long)]
+        no_lut_cache: bool,
     },
     /// Build a split-sum BRDF look-up table (docs/conventions.md, "Split-sum BRDF
     /// look-up table"): x = NdotV, y = perceptual roughness, texel centres.

@@ -51,6 +51,7 @@ fn run(cli: Cli) -> Result<()> {
             quality,
             sanitize,
             json,
+            no_lut_cache,
         } => {
             use iblbake::bake::pipeline::{BakeSettings, OutputSet, Quality};
             use iblbake::bake::plan::{RoughnessMapping, SpecularPlan};
@@ -97,8 +98,18 @@ fn run(cli: Cli) -> Result<()> {
                     eprint!("\r\x1b[2K[{bar}] {n}/{total} {stage}");
                 }
             };
+            let cache = if no_lut_cache {
+                None
+            } else {
+                iblbake::io::lut_cache::default_dir()
+            };
+            let luts = |p: &LutPlan| {
+                iblbake::io::lut_cache::load_or_build(cache.as_deref(), p, || {
+                    iblbake::backend::cpu::brdf_lut::brdf_lut(p)
+                })
+            };
             let mut products =
-                iblbake::bake::pipeline::compute(&equirect, &settings, &plan, &progress)?;
+                iblbake::bake::pipeline::compute(&equirect, &settings, &plan, &progress, &luts)?;
             if tty {
                 eprintln!();
             }

@@ -1,10 +1,10 @@
 //! The bake: settings, what to produce, and the computation of every product in memory
 //! (writing them is `io::write_bake`).
 
-use crate::backend::cpu::{brdf_lut, reference, specular};
+use crate::backend::cpu::{reference, specular};
 use crate::bake::fast::{FastPlan, Preset};
 use crate::bake::lut::{LutPlan, LutVariant};
-use crate::bake::plan::{RoughnessMapping, SpecularPlan};
+use crate::bake::plan::{RoughnessMapping, SpecularLevel, SpecularPlan};
 use crate::io::ktx2::KtxFormat;
 use crate::texture::{BrdfLut, Cubemap, Equirect};
 use crate::{Error, Result};
@@ -201,7 +201,8 @@ fn check_reference_budget(
 }
 
 /// Computes every asked-for product of a prepared probe; `progress` hears the name of
-/// each stage (and specular mip) as it completes.
+/// each stage (and specular mip) as it completes; `lut_source` provides each LUT (built
+/// with `backend::cpu::brdf_lut::brdf_lut`, or from a cache of its results).
 ///
 /// # Errors
 /// [`Error::InvalidParameter`] for inconsistent sizes, or a reference bake too large to
@@ -211,6 +212,7 @@ pub fn compute(
     settings: &BakeSettings,
     plan: &SpecularPlan,
     progress: &dyn Fn(&str),
+    lut_source: &dyn Fn(&LutPlan) -> BrdfLut,
 ) -> Result<BakeProducts> {
     let outs = &settings.outputs;
     let mut p = BakeProducts::default();
@@ -219,22 +221,30 @@ pub fn compute(
         progress(name);
         stages.push((name.to_string(), t.elapsed().as_secs_f64()));
     };
+    // Level 0 is the area resample of the full probe for every quality; the stages that
+    // differ by quality are the levels >= 1 and the irradiance.
+    let specular_chain =
+        |timed: &mut dyn FnMut(&str, Instant),
+         level_fn: &dyn Fn(usize, &SpecularLevel) -> Cubemap| {
+            let t = Instant::now();
+            let mut cubes = vec![reference::area_resample(probe, settings.face_size)];
+            timed("specular level 0 (area resample)", t);
+            for (m, level) in plan.levels.iter().enumerate().skip(1) {
+                let t = Instant::now();
+                cubes.push(level_fn(m, level));
+                timed(
+                    &format!("specular level {m} (r = {:.3})", level.perceptual_roughness),
+                    t,
+                );
+            }
+            cubes
+        };
     match settings.quality {
         Quality::Reference => {
             check_reference_budget(probe, settings, plan)?;
             if outs.has(Output::Specular) {
-                let t = Instant::now();
-                let mut cubes = vec![reference::area_resample(probe, settings.face_size)];
-                timed("specular level 0 (area resample)", t);
-                for (m, level) in plan.levels.iter().enumerate().skip(1) {
-                    let t = Instant::now();
-                    cubes.push(reference::specular(probe, level));
-                    timed(
-                        &format!("specular level {m} (r = {:.3})", level.perceptual_roughness),
-                        t,
-                    );
-                }
-                p.specular = cubes;
+                p.specular =
+                    specular_chain(&mut timed, &|_, level| reference::specular(probe, level));
             }
             if outs.has(Output::Irradiance) {
                 let t = Instant::now();
@@ -252,23 +262,9 @@ pub fn compute(
                 t,
             );
             if outs.has(Output::Specular) {
-                let t = Instant::now();
-                let mut cubes = vec![reference::area_resample(probe, settings.face_size)];
-                timed("specular level 0 (area resample)", t);
-                for (m, level) in plan.levels.iter().enumerate().skip(1) {
-                    let t = Instant::now();
-                    cubes.push(specular::prefilter_level(
-                        &pyramid,
-                        &sun,
-                        level,
-                        &fast.levels[m],
-                    ));
-                    timed(
-                        &format!("specular level {m} (r = {:.3})", level.perceptual_roughness),
-                        t,
-                    );
-                }
-                p.specular = cubes;
+                p.specular = specular_chain(&mut timed, &|m, level| {
+                    specular::prefilter_level(&pyramid, &sun, level, &fast.levels[m])
+                });
             }
             if outs.has(Output::Irradiance) {
                 let t = Instant::now();
@@ -296,7 +292,7 @@ pub fn compute(
                 crate::bake::lut::DEFAULT_SIZE,
                 variant,
             )?;
-            p.luts.push(brdf_lut::brdf_lut(&plan));
+            p.luts.push(lut_source(&plan));
             timed(&format!("lut {variant}"), t);
         }
     }

@@ -6,6 +6,7 @@ pub mod bake;
 pub mod exr;
 pub mod hdr;
 pub mod ktx2;
+pub mod lut_cache;
 pub mod png;
 
 use crate::texture::Equirect;
