@@ -342,3 +342,28 @@ fn lut_furnace_and_mirror_limit() {
         }
     }
 }
+
+#[test]
+fn lut_texel_edge_arguments_stay_finite() {
+    // Exactly grazing and exactly normal view, roughness 0, 1e-4 and 1: finite values in
+    // [0, 1] (Charlie: finite and >= 0), never NaN or Inf.
+    for variant in LutVariant::ALL {
+        let plan = LutPlan::new(4, 4, variant).unwrap();
+        let samples = plan.samples();
+        for mu in [0.0, 1e-6, 0.5, 1.0 - 1e-9, 1.0] {
+            for r in [0.0, 1e-4, 0.5, 1.0] {
+                let t = iblbake::backend::cpu::brdf_lut::lut_texel(variant, mu, r, &samples);
+                assert!(
+                    t.iter().all(|v| v.is_finite() && *v >= 0.0),
+                    "{variant} mu={mu} r={r}: {t:?}"
+                );
+                if variant != LutVariant::Charlie {
+                    assert!(
+                        t[0] + t[1] <= 1.0 + 1e-6 || variant == LutVariant::Multiscatter,
+                        "{variant} mu={mu} r={r}: {t:?}"
+                    );
+                }
+            }
+        }
+    }
+}

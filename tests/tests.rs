@@ -7,3 +7,4 @@ mod cli;
 mod formats;
 mod lut;
 mod probes;
+mod stress;

@@ -37,6 +37,10 @@ pub fn brdf_lut(plan: &LutPlan) -> BrdfLut {
 /// with the plan's `samples` on each live segment.
 #[must_use]
 pub fn lut_texel(variant: LutVariant, n_dot_v: f64, r: f64, samples: &LutSamples) -> [f64; 2] {
+    // The exact end points NdotV = 0 or 1 and r = 0 are 0/0 forms of integrals that are
+    // continuous there: clamp to just inside (texel centres never reach them).
+    let n_dot_v = n_dot_v.clamp(1e-6, 1.0 - 1e-9);
+    let r = r.clamp(1e-5, 1.0);
     let alpha = r * r;
     let dist = variant.distribution();
     let sin_v = ((1.0 - n_dot_v) * (1.0 + n_dot_v)).sqrt();
