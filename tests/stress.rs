@@ -68,10 +68,13 @@ fn assert_clean_outputs(dir: &Path, what: &str) {
     }
 }
 
+/// A synthetic probe: texel (x, y) -> RGB.
+type ProbeFn = Box<dyn Fn(usize, usize) -> [f32; 3] + Sync>;
+
 #[test]
 fn extreme_probes_bake_clean_on_every_quality() {
     let dir = util::test_dir("stress");
-    let probes: Vec<(&str, Box<dyn Fn(usize, usize) -> [f32; 3] + Sync>)> = vec![
+    let probes: Vec<(&str, ProbeFn)> = vec![
         (
             "sun1e6",
             Box::new(|x, y| {
