@@ -28,7 +28,7 @@ impl Preset {
     fn knobs(self) -> (f64, f64, u32) {
         match self {
             Preset::Draft => (2.0, 3.0, 4),
-            Preset::Default => (4.0, 4.0, 2),
+            Preset::Default => (4.0, 4.0, 4),
             Preset::High => (8.0, 6.0, 2),
         }
     }

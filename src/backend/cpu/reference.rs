@@ -67,17 +67,38 @@ fn cube_from(size: u32, f: impl Fn(CubeFace, u32, u32) -> [f64; 3] + Sync) -> Cu
 #[must_use]
 pub fn area_resample(probe: &Equirect, size: u32) -> Cubemap {
     let s = (4 * probe.width).div_ceil(4 * size).clamp(2, 64);
-    let n = f64::from(size * s);
+    let cells = size * s;
+    let n = f64::from(cells);
+    // The sub-cells' exact solid angles are the same on all six faces: tabulate them once
+    // (up to 4M cells, 32 MiB; beyond that they are computed where used).
+    let coord = |k: u32| 2.0 * f64::from(k) / n - 1.0;
+    let cell_dw = |ci: u32, cj: u32| {
+        cube_rect_solid_angle(coord(ci), coord(ci + 1), coord(cj), coord(cj + 1))
+    };
+    let dw_table: Vec<f64> = if u64::from(cells) * u64::from(cells) <= 1 << 22 {
+        (0..cells * cells)
+            .into_par_iter()
+            .map(|k| cell_dw(k % cells, k / cells))
+            .collect()
+    } else {
+        Vec::new()
+    };
     cube_from(size, |face, i, j| {
         let mut acc = [0.0f64; 3];
         let mut total = 0.0;
         for sj in 0..s {
             for si in 0..s {
-                let (ii, jj) = (f64::from(i * s + si), f64::from(j * s + sj));
-                let (a0, a1) = (2.0 * ii / n - 1.0, 2.0 * (ii + 1.0) / n - 1.0);
-                let (b0, b1) = (2.0 * jj / n - 1.0, 2.0 * (jj + 1.0) / n - 1.0);
-                let dw = cube_rect_solid_angle(a0, a1, b0, b1);
-                let d = face.direction(0.5 * (a0 + a1), 0.5 * (b0 + b1)).normalize();
+                let (ci, cj) = (i * s + si, j * s + sj);
+                let dw = dw_table
+                    .get((cj * cells + ci) as usize)
+                    .copied()
+                    .unwrap_or_else(|| cell_dw(ci, cj));
+                let d = face
+                    .direction(
+                        0.5 * (coord(ci) + coord(ci + 1)),
+                        0.5 * (coord(cj) + coord(cj + 1)),
+                    )
+                    .normalize();
                 let (x, y) = direction_to_equirect_texel(d, probe.width, probe.height);
                 let t = probe.texels[(y * probe.width + x) as usize];
                 for c in 0..3 {

@@ -14,7 +14,6 @@
 use crate::backend::cpu::reference::area_resample;
 use crate::bake::fast::{FastLevel, FastPlan};
 use crate::bake::plan::SpecularLevel;
-use crate::math::brdf::d_ggx;
 use crate::math::direction::{cube_texel_direction, equirect_texel_direction, CubeFace};
 use crate::math::solid_angle::{cube_texel_solid_angle, equirect_texel_solid_angle};
 use crate::texture::equirect::LUMINANCE;
@@ -140,13 +139,17 @@ pub fn split_sun(probe: &Equirect, plan: &FastPlan) -> (Equirect, Vec<SourceTexe
     (rest, sun)
 }
 
-/// The GGX kernel K(mu) = D(sqrt((1 + mu) / 2)) mu for mu = R.l > 0, else 0.
+/// The GGX kernel K(mu) = D(h) mu for mu = R.l > 0, else 0. With (R.h)^2 = (1 + mu)/2
+/// the NDF's denominator (1 - (n.h)^2) + alpha^2 (n.h)^2 is (1 - mu)/2 + alpha^2 (1 + mu)/2:
+/// no square root, and no cancellation near mu = 1 (`math::brdf::d_ggx` in other terms).
 #[inline]
 fn ggx_kernel(mu: f64, alpha: f64) -> f64 {
     if mu <= 0.0 {
         return 0.0;
     }
-    d_ggx(((1.0 + mu) * 0.5).sqrt(), alpha) * mu
+    let a2 = alpha * alpha;
+    let denom = 0.5 * ((1.0 - mu) + a2 * (1.0 + mu));
+    a2 / (std::f64::consts::PI * denom * denom) * mu
 }
 
 fn cube_par(size: u32, f: impl Fn(DVec3) -> [f64; 3] + Sync) -> Cubemap {
@@ -243,4 +246,24 @@ pub fn irradiance(
         }
         num.map(|v| v / den)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kernel_matches_the_ndf_of_the_half_vector() {
+        for alpha in [1e-3, 0.0625, 0.5, 1.0] {
+            for mu in [1e-6, 0.1, 0.5, 0.99, 1.0] {
+                let want = crate::math::brdf::d_ggx(((1.0 + mu) * 0.5f64).sqrt(), alpha) * mu;
+                let got = ggx_kernel(mu, alpha);
+                assert!(
+                    (got / want - 1.0).abs() < 1e-9,
+                    "alpha={alpha} mu={mu}: {got} vs {want}"
+                );
+            }
+            assert_eq!(ggx_kernel(-0.1, alpha), 0.0);
+        }
+    }
 }
