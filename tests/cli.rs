@@ -355,3 +355,40 @@ fn bake_skips_what_is_not_asked_and_rejects_bad_probes() {
     );
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+#[test]
+fn bake_of_every_shared_probe_writes_valid_files() {
+    let dir = util::test_dir("cli_bake_shared");
+    let validator = tools::ktx2check();
+    for name in util::PROBES {
+        let out = format!("out_{name}");
+        let o = iblbake(
+            &[
+                "bake",
+                util::testdata(name).to_str().unwrap(),
+                "-o",
+                &out,
+                "--json",
+            ],
+            &dir,
+        );
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(
+            summary["files"].as_array().unwrap().len(),
+            9,
+            "{name}: {summary}"
+        );
+        if let Some(v) = &validator {
+            for file in [
+                "specular.ktx2",
+                "irradiance.ktx2",
+                "brdf_schlick.ktx2",
+                "brdf_smith.ktx2",
+            ] {
+                tools::validate_ktx2(v, &dir.join(&out).join(file))
+                    .unwrap_or_else(|e| panic!("{name} {file}: {e}"));
+            }
+        }
+    }
+}
