@@ -204,8 +204,8 @@ fn fast_vs_reference(name: &str, probe: &Equirect, face: u32) {
     for preset in [Preset::Draft, Preset::Default, Preset::High] {
         let strict = preset != Preset::Draft;
         let fast = FastPlan::new(&plan, preset);
-        let (rest, sun) = split_sun(probe, &fast);
-        let pyramid = SourcePyramid::new(&rest, fast.source_size);
+        let (sparse, sun) = split_sun(probe, &fast);
+        let pyramid = SourcePyramid::new(probe, &sparse, fast.source_size);
         for (m, level) in plan.levels.iter().enumerate().skip(1) {
             let got = prefilter_level(&pyramid, &sun, level, &fast.levels[m]);
             let e = iblbake::compare::cube_error(&got, &want[m - 1]);

@@ -225,9 +225,11 @@ pub fn compute(
     // differ by quality are the levels >= 1 and the irradiance.
     let specular_chain =
         |timed: &mut dyn FnMut(&str, Instant),
+         level0: Option<Cubemap>,
          level_fn: &dyn Fn(usize, &SpecularLevel) -> Cubemap| {
             let t = Instant::now();
-            let mut cubes = vec![reference::area_resample(probe, settings.face_size)];
+            let mut cubes =
+                vec![level0.unwrap_or_else(|| reference::area_resample(probe, settings.face_size))];
             timed("specular level 0 (area resample)", t);
             for (m, level) in plan.levels.iter().enumerate().skip(1) {
                 let t = Instant::now();
@@ -243,8 +245,9 @@ pub fn compute(
         Quality::Reference => {
             check_reference_budget(probe, settings, plan)?;
             if outs.has(Output::Specular) {
-                p.specular =
-                    specular_chain(&mut timed, &|_, level| reference::specular(probe, level));
+                p.specular = specular_chain(&mut timed, None, &|_, level| {
+                    reference::specular(probe, level)
+                });
             }
             if outs.has(Output::Irradiance) {
                 let t = Instant::now();
@@ -255,14 +258,29 @@ pub fn compute(
         Quality::Fast(preset) if outs.has(Output::Specular) || outs.has(Output::Irradiance) => {
             let fast = FastPlan::new(plan, preset);
             let t = Instant::now();
-            let (rest, sun) = specular::split_sun(probe, &fast);
-            let pyramid = specular::SourcePyramid::new(&rest, fast.source_size);
+            let (sparse, sun) = specular::split_sun(probe, &fast);
+            // One pass of sub-cell lookups gives both the output's level 0 (the whole
+            // probe) and the source (the probe without the sparse set), at the level-0
+            // size when specular is asked for; the source pyramid is merged down from it.
+            let top = if outs.has(Output::Specular) {
+                settings.face_size
+            } else {
+                fast.source_size
+            };
+            let (level0, rest) = reference::area_resample_masked(probe, top, Some(&sparse));
+            let pyramid = specular::SourcePyramid::from_cube(
+                &rest.unwrap_or_else(|| Cubemap::new(top)),
+                fast.source_size,
+            );
             timed(
-                &format!("source pyramid ({} sparse bright texels)", sun.len()),
+                &format!(
+                    "level 0 and source pyramid ({} sparse bright texels)",
+                    sun.len()
+                ),
                 t,
             );
             if outs.has(Output::Specular) {
-                p.specular = specular_chain(&mut timed, &|m, level| {
+                p.specular = specular_chain(&mut timed, Some(level0), &|m, level| {
                     specular::prefilter_level(&pyramid, &sun, level, &fast.levels[m])
                 });
             }

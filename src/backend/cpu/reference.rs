@@ -66,6 +66,18 @@ fn cube_from(size: u32, f: impl Fn(CubeFace, u32, u32) -> [f64; 3] + Sync) -> Cu
 /// a probe texel wide, so the only error is at probe-texel borders inside a cube texel.
 #[must_use]
 pub fn area_resample(probe: &Equirect, size: u32) -> Cubemap {
+    area_resample_masked(probe, size, None).0
+}
+
+/// [`area_resample`], and in the same pass (same sub-cells, same lookups) the resample
+/// of the probe with the texels flagged in `sparse` taken as black, for the fast path's
+/// source. The second cube is `None` without a mask.
+#[must_use]
+pub fn area_resample_masked(
+    probe: &Equirect,
+    size: u32,
+    sparse: Option<&[bool]>,
+) -> (Cubemap, Option<Cubemap>) {
     let s = (4 * probe.width).div_ceil(4 * size).clamp(2, 64);
     let cells = size * s;
     let n = f64::from(cells);
@@ -83,32 +95,56 @@ pub fn area_resample(probe: &Equirect, size: u32) -> Cubemap {
     } else {
         Vec::new()
     };
-    cube_from(size, |face, i, j| {
-        let mut acc = [0.0f64; 3];
-        let mut total = 0.0;
-        for sj in 0..s {
-            for si in 0..s {
-                let (ci, cj) = (i * s + si, j * s + sj);
-                let dw = dw_table
-                    .get((cj * cells + ci) as usize)
-                    .copied()
-                    .unwrap_or_else(|| cell_dw(ci, cj));
-                let d = face
-                    .direction(
-                        0.5 * (coord(ci) + coord(ci + 1)),
-                        0.5 * (coord(cj) + coord(cj + 1)),
-                    )
-                    .normalize();
-                let (x, y) = direction_to_equirect_texel(d, probe.width, probe.height);
-                let t = probe.texels[(y * probe.width + x) as usize];
-                for c in 0..3 {
-                    acc[c] += f64::from(t[c]) * dw;
+    let both: Vec<([f32; 3], [f32; 3])> = (0..6 * size * size)
+        .into_par_iter()
+        .map(|k| {
+            let face = CubeFace::from_index((k / (size * size)) as usize).unwrap_or(CubeFace::PosX);
+            let (i, j) = (k % size, (k / size) % size);
+            let mut acc = [0.0f64; 3];
+            let mut rest = [0.0f64; 3];
+            let mut total = 0.0;
+            for sj in 0..s {
+                for si in 0..s {
+                    let (ci, cj) = (i * s + si, j * s + sj);
+                    let dw = dw_table
+                        .get((cj * cells + ci) as usize)
+                        .copied()
+                        .unwrap_or_else(|| cell_dw(ci, cj));
+                    let d = face
+                        .direction(
+                            0.5 * (coord(ci) + coord(ci + 1)),
+                            0.5 * (coord(cj) + coord(cj + 1)),
+                        )
+                        .normalize();
+                    let (x, y) = direction_to_equirect_texel(d, probe.width, probe.height);
+                    let idx = (y * probe.width + x) as usize;
+                    let t = probe.texels[idx];
+                    let keep = sparse.is_none_or(|m| !m[idx]);
+                    for c in 0..3 {
+                        let v = f64::from(t[c]) * dw;
+                        acc[c] += v;
+                        if keep {
+                            rest[c] += v;
+                        }
+                    }
+                    total += dw;
                 }
-                total += dw;
             }
-        }
-        acc.map(|v| v / total)
-    })
+            (
+                acc.map(|v| (v / total) as f32),
+                rest.map(|v| (v / total) as f32),
+            )
+        })
+        .collect();
+    let full = Cubemap {
+        size,
+        texels: both.iter().map(|b| b.0).collect(),
+    };
+    let rest = sparse.map(|_| Cubemap {
+        size,
+        texels: both.iter().map(|b| b.1).collect(),
+    });
+    (full, rest)
 }
 
 /// Levels >= 1: P(R) = Integral L D(h) max(R.l, 0) dl / Integral D(h) max(R.l, 0) dl with

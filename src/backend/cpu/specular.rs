@@ -11,7 +11,7 @@
     reason = "per-channel loops mirror the WGSL kernels"
 )]
 
-use crate::backend::cpu::reference::area_resample;
+use crate::backend::cpu::reference::area_resample_masked;
 use crate::bake::fast::{FastLevel, FastPlan};
 use crate::bake::plan::SpecularLevel;
 use crate::math::direction::{cube_texel_direction, equirect_texel_direction, CubeFace};
@@ -39,12 +39,26 @@ pub struct SourcePyramid {
 }
 
 impl SourcePyramid {
-    /// Level 0 is the exact area resample of `probe` at `size`; each next level merges
-    /// 2 x 2 texels, weighting by their exact solid angles (so every level is the box
-    /// filter of the probe over its own texels), down to 8.
+    /// The pyramid of `probe` with the `sparse` texels black, its top at `size`: the
+    /// exact area resample, then 2 x 2 merges weighted by their exact solid angles (so
+    /// every level is the box filter of the probe over its own texels), down to 8.
     #[must_use]
-    pub fn new(probe: &Equirect, size: u32) -> Self {
-        let top = area_resample(probe, size);
+    pub fn new(probe: &Equirect, sparse: &[bool], size: u32) -> Self {
+        let (_, rest) = area_resample_masked(probe, size, Some(sparse));
+        Self::from_cube(&rest.unwrap_or_else(|| Cubemap::new(size)), size)
+    }
+
+    /// The pyramid of the box-filtered source `top`, merged down until its top is at most
+    /// `max_size` (the larger levels are not kept).
+    #[must_use]
+    pub fn from_cube(top: &Cubemap, max_size: u32) -> Self {
+        let mut owned;
+        let mut top = top;
+        while top.size > max_size.max(8) {
+            owned = merge_2x2(top);
+            top = &owned;
+        }
+        let size = top.size;
         let to_texels = |c: &Cubemap| -> Vec<SourceTexel> {
             Cubemap::texel_directions(c.size)
                 .zip(&c.texels)
@@ -55,7 +69,7 @@ impl SourcePyramid {
                 })
                 .collect()
         };
-        let mut levels = vec![(size, to_texels(&top))];
+        let mut levels = vec![(size, to_texels(top))];
         let mut n = size;
         while n > 8 {
             let (_, prev) = levels.last().unwrap_or(&levels[0]);
@@ -97,11 +111,39 @@ impl SourcePyramid {
     }
 }
 
-/// Splits the brightest texels (luminance above `plan.sun_ratio` times the probe's
-/// solid-angle-weighted mean, at most `plan.max_sun_texels` of them) off the probe:
-/// returns the remainder (those texels black) and the sparse set.
+/// One 2 x 2 merge of a cube, weighted by the exact texel solid angles (the box filter
+/// of the same probe over the larger texels).
+fn merge_2x2(c: &Cubemap) -> Cubemap {
+    let (n, m) = (c.size, c.size / 2);
+    let mut out = Cubemap::new(m);
+    for face in CubeFace::ALL {
+        for j in 0..m {
+            for i in 0..m {
+                let mut rad = [0.0f64; 3];
+                let mut omega = 0.0;
+                for (di, dj) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                    let (ii, jj) = (2 * i + di, 2 * j + dj);
+                    let w = cube_texel_solid_angle(ii, jj, n);
+                    let t = c.get(face, ii, jj);
+                    for ch in 0..3 {
+                        rad[ch] += f64::from(t[ch]) * w;
+                    }
+                    omega += w;
+                }
+                let k = out.index(face, i, j);
+                out.texels[k] = rad.map(|v| (v / omega) as f32);
+            }
+        }
+    }
+    out
+}
+
+/// Picks the brightest texels (luminance above `plan.sun_ratio` times the probe's
+/// solid-angle-weighted mean, at most `plan.max_sun_texels` of them): returns a mask of
+/// them over the probe (for the source, where they count as black) and the sparse set
+/// itself, summed exactly.
 #[must_use]
-pub fn split_sun(probe: &Equirect, plan: &FastPlan) -> (Equirect, Vec<SourceTexel>) {
+pub fn split_sun(probe: &Equirect, plan: &FastPlan) -> (Vec<bool>, Vec<SourceTexel>) {
     let (w, h) = (probe.width, probe.height);
     let lum = |t: &[f32; 3]| (0..3).map(|c| LUMINANCE[c] * f64::from(t[c])).sum::<f64>();
     let mut mean = 0.0;
@@ -123,12 +165,12 @@ pub fn split_sun(probe: &Equirect, plan: &FastPlan) -> (Equirect, Vec<SourceTexe
     // Brightest first; ties by index, so the set never depends on sort stability.
     bright.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     bright.truncate(plan.max_sun_texels);
-    let mut rest = probe.clone();
+    let mut mask = vec![false; probe.texels.len()];
     let sun = bright
         .iter()
         .map(|&(_, k)| {
             let (x, y) = (k as u32 % w, k as u32 / w);
-            rest.texels[k] = [0.0; 3];
+            mask[k] = true;
             SourceTexel {
                 dir: equirect_texel_direction(x, y, w, h),
                 radiance: probe.texels[k].map(f64::from),
@@ -136,7 +178,7 @@ pub fn split_sun(probe: &Equirect, plan: &FastPlan) -> (Equirect, Vec<SourceTexe
             }
         })
         .collect();
-    (rest, sun)
+    (mask, sun)
 }
 
 /// The GGX kernel K(mu) = D(h) mu for mu = R.l > 0, else 0. With (R.h)^2 = (1 + mu)/2
