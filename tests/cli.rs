@@ -2,20 +2,9 @@
 //! file and the problem.
 
 use crate::util::{self, tools};
-use std::path::Path;
 use std::process::{Command, Output};
 
-fn iblbake(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_iblbake"))
-        .args(args)
-        .current_dir(cwd)
-        .env(
-            "IBLBAKE_CACHE_DIR",
-            Path::new(env!("CARGO_TARGET_TMPDIR")).join("lut-cache"),
-        )
-        .output()
-        .expect("binary runs")
-}
+use util::{iblbake, write_probe};
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
@@ -162,16 +151,6 @@ fn help_shows_defaults() {
             && out.contains("[default: rg16f]"),
         "{out}"
     );
-}
-
-/// Writes an RGB f32 EXR probe of `w` x `h` from `f(x, y)`.
-fn write_probe(path: &Path, w: usize, h: usize, f: impl Fn(usize, usize) -> [f32; 3] + Sync) {
-    use exr::prelude::*;
-    write_rgb_file(path, w, h, |x, y| {
-        let v = f(x, y);
-        (v[0], v[1], v[2])
-    })
-    .unwrap();
 }
 
 fn ktx_level0_rgba16f(bytes: &[u8]) -> Vec<f32> {

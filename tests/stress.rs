@@ -3,26 +3,9 @@
 
 use crate::util;
 use std::path::Path;
-use std::process::Command;
-
-fn write_probe(path: &Path, w: usize, h: usize, f: impl Fn(usize, usize) -> [f32; 3] + Sync) {
-    exr::prelude::write_rgb_file(path, w, h, |x, y| {
-        let v = f(x, y);
-        (v[0], v[1], v[2])
-    })
-    .unwrap();
-}
 
 fn bake(dir: &Path, args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_iblbake"))
-        .args(args)
-        .current_dir(dir)
-        .env(
-            "IBLBAKE_CACHE_DIR",
-            Path::new(env!("CARGO_TARGET_TMPDIR")).join("lut-cache"),
-        )
-        .output()
-        .unwrap()
+    util::iblbake(args, dir)
 }
 
 /// Every value of every level of a KTX2 cube written as RGBA16F or RGBA32F.
@@ -100,7 +83,7 @@ fn extreme_probes_bake_clean_on_every_quality() {
         ("black", Box::new(|_, _| [0.0; 3])),
     ];
     for (name, f) in &probes {
-        write_probe(&dir.join(format!("{name}.exr")), 64, 32, f);
+        util::write_probe(&dir.join(format!("{name}.exr")), 64, 32, f);
         for quality in ["draft", "default", "high", "reference"] {
             let out = format!("{name}_{quality}");
             let o = bake(
@@ -142,7 +125,7 @@ fn extreme_probes_bake_clean_on_every_quality() {
 #[test]
 fn f16_overflow_is_reported_and_rgba32f_keeps_it() {
     let dir = util::test_dir("stress_f16");
-    write_probe(&dir.join("hot.exr"), 64, 32, |_, y| {
+    util::write_probe(&dir.join("hot.exr"), 64, 32, |_, y| {
         if y < 16 {
             [1e5; 3]
         } else {
@@ -211,11 +194,11 @@ fn assert_clean_outputs_partial(dir: &Path) {
 #[test]
 fn degenerate_and_non_finite_probes_are_errors_or_sanitised() {
     let dir = util::test_dir("stress_bad");
-    write_probe(&dir.join("two_by_one.exr"), 2, 1, |_, _| [1.0; 3]);
+    util::write_probe(&dir.join("two_by_one.exr"), 2, 1, |_, _| [1.0; 3]);
     let o = bake(&dir, &["bake", "two_by_one.exr", "-o", "a"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("4x2"));
-    write_probe(&dir.join("mixed.exr"), 16, 8, |x, _| match x {
+    util::write_probe(&dir.join("mixed.exr"), 16, 8, |x, _| match x {
         1 => [f32::NAN, 1.0, 1.0],
         2 => [f32::INFINITY, 1.0, 1.0],
         3 => [1.0, f32::NEG_INFINITY, 1.0],

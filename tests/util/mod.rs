@@ -38,3 +38,30 @@ pub const PROBES: [&str; 3] = [
     "blender_sunset.hdr",
     "pmndrs_apartment.exr",
 ];
+
+/// Runs the binary in `cwd` with a LUT cache under target/ (never the user's).
+pub fn iblbake(args: &[&str], cwd: &std::path::Path) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_iblbake"))
+        .args(args)
+        .current_dir(cwd)
+        .env(
+            "IBLBAKE_CACHE_DIR",
+            std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("lut-cache"),
+        )
+        .output()
+        .expect("binary runs")
+}
+
+/// Writes an RGB f32 EXR probe of `w` x `h` from `f(x, y)`.
+pub fn write_probe(
+    path: &std::path::Path,
+    w: usize,
+    h: usize,
+    f: impl Fn(usize, usize) -> [f32; 3] + Sync,
+) {
+    exr::prelude::write_rgb_file(path, w, h, |x, y| {
+        let v = f(x, y);
+        (v[0], v[1], v[2])
+    })
+    .unwrap();
+}

@@ -49,16 +49,9 @@ impl SourcePyramid {
     }
 
     /// The pyramid of the box-filtered source `top`, merged down until its top is at most
-    /// `max_size` (the larger levels are not kept).
+    /// `max_size` (the larger levels are not kept), then to 8.
     #[must_use]
     pub fn from_cube(top: &Cubemap, max_size: u32) -> Self {
-        let mut owned;
-        let mut top = top;
-        while top.size > max_size.max(8) {
-            owned = merge_2x2(top);
-            top = &owned;
-        }
-        let size = top.size;
         let to_texels = |c: &Cubemap| -> Vec<SourceTexel> {
             Cubemap::texel_directions(c.size)
                 .zip(&c.texels)
@@ -69,35 +62,16 @@ impl SourcePyramid {
                 })
                 .collect()
         };
-        let mut levels = vec![(size, to_texels(top))];
-        let mut n = size;
-        while n > 8 {
-            let (_, prev) = levels.last().unwrap_or(&levels[0]);
-            let m = n / 2;
-            let mut next = Vec::with_capacity(6 * (m * m) as usize);
-            for face in CubeFace::ALL {
-                for j in 0..m {
-                    for i in 0..m {
-                        let mut rad = [0.0; 3];
-                        let mut omega = 0.0;
-                        for (di, dj) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-                            let t = &prev[((face.index() as u32 * n + 2 * j + dj) * n + 2 * i + di)
-                                as usize];
-                            for c in 0..3 {
-                                rad[c] += t.radiance[c] * t.omega;
-                            }
-                            omega += t.omega;
-                        }
-                        next.push(SourceTexel {
-                            dir: cube_texel_direction(face, i, j, m),
-                            radiance: rad.map(|v| v / omega),
-                            omega: cube_texel_solid_angle(i, j, m),
-                        });
-                    }
-                }
+        let mut levels = Vec::new();
+        let mut cube = top.clone();
+        loop {
+            if cube.size <= max_size.max(8) {
+                levels.push((cube.size, to_texels(&cube)));
             }
-            levels.push((m, next));
-            n = m;
+            if cube.size <= 8 {
+                break;
+            }
+            cube = merge_2x2(&cube);
         }
         SourcePyramid { levels }
     }
