@@ -153,15 +153,6 @@ fn help_shows_defaults() {
     );
 }
 
-fn ktx_level0_rgba16f(bytes: &[u8]) -> Vec<f32> {
-    let r = ::ktx2::Reader::new(bytes).unwrap();
-    let l = r.levels().next().unwrap();
-    l.data
-        .chunks_exact(2)
-        .map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32())
-        .collect()
-}
-
 #[test]
 fn bake_writes_every_output_valid_and_deterministic() {
     let dir = util::test_dir("cli_bake");
@@ -228,17 +219,13 @@ fn bake_writes_every_output_valid_and_deterministic() {
     let spec = std::fs::read(dir.join("one/specular.ktx2")).unwrap();
     let reader = ::ktx2::Reader::new(&spec[..]).unwrap();
     assert_eq!(reader.header().level_count, 3);
-    for level in reader.levels() {
-        for t in level.data.chunks_exact(8) {
-            let v: Vec<f32> = t
-                .chunks_exact(2)
-                .map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32())
-                .collect();
-            assert_eq!(v, [0.5, 1.0, 2.0, 1.0]);
-        }
+    for name in ["specular.ktx2", "irradiance.ktx2"] {
+        let v = util::ktx_values(&dir.join("one").join(name));
+        assert!(
+            v.chunks_exact(4).all(|t| t == [0.5, 1.0, 2.0, 1.0]),
+            "{name} is not the constant"
+        );
     }
-    let irr = ktx_level0_rgba16f(&std::fs::read(dir.join("one/irradiance.ktx2")).unwrap());
-    assert!(irr.chunks_exact(4).all(|t| t == [0.5, 1.0, 2.0, 1.0]));
     let kv: Vec<String> = reader
         .key_value_data()
         .map(|(k, _)| k.to_string())

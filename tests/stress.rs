@@ -8,31 +8,9 @@ fn bake(dir: &Path, args: &[&str]) -> std::process::Output {
     util::iblbake(args, dir)
 }
 
-/// Every value of every level of a KTX2 cube written as RGBA16F or RGBA32F.
-fn ktx_values(path: &Path) -> Vec<f32> {
-    let bytes = std::fs::read(path).unwrap();
-    let r = ::ktx2::Reader::new(&bytes[..]).unwrap();
-    let f32s = r.header().type_size == 4;
-    r.levels()
-        .flat_map(|l| {
-            if f32s {
-                l.data
-                    .chunks_exact(4)
-                    .map(|b| f32::from_le_bytes(b.try_into().unwrap()))
-                    .collect::<Vec<_>>()
-            } else {
-                l.data
-                    .chunks_exact(2)
-                    .map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32())
-                    .collect()
-            }
-        })
-        .collect()
-}
-
 fn assert_clean_outputs(dir: &Path, what: &str) {
     for name in ["specular.ktx2", "irradiance.ktx2"] {
-        let v = ktx_values(&dir.join(name));
+        let v = util::ktx_values(&dir.join(name));
         let bad = v.iter().filter(|x| !x.is_finite() || **x < 0.0).count();
         assert_eq!(bad, 0, "{what}: {name} holds {bad} NaN/Inf/negative values");
     }
@@ -114,7 +92,7 @@ fn extreme_probes_bake_clean_on_every_quality() {
         }
     }
     // The constant probes stay constant through f16: 6e4 is representable, 1e-30 is 0.
-    let v = ktx_values(&dir.join("bright_6e4_default/specular.ktx2"));
+    let v = util::ktx_values(&dir.join("bright_6e4_default/specular.ktx2"));
     assert!(
         v.chunks_exact(4).all(|t| t[..3] == [60_000.0_f32; 3]),
         "{:?}",
@@ -176,14 +154,14 @@ fn f16_overflow_is_reported_and_rgba32f_keeps_it() {
         !String::from_utf8_lossy(&o.stderr).contains("exceed"),
         "no clamp in rgba32f"
     );
-    let v = ktx_values(&dir.join("h32/specular.ktx2"));
+    let v = util::ktx_values(&dir.join("h32/specular.ktx2"));
     assert!(v.iter().any(|x| *x > 65504.0));
 }
 
 fn assert_clean_outputs_partial(dir: &Path) {
     for name in ["specular.ktx2", "irradiance.ktx2"] {
         assert!(
-            ktx_values(&dir.join(name))
+            util::ktx_values(&dir.join(name))
                 .iter()
                 .all(|x| x.is_finite() && *x >= 0.0),
             "{name}"

@@ -34,6 +34,15 @@ pub fn sha256_file(path: &Path) -> Result<String> {
         .collect())
 }
 
+/// Writes `bytes` as `dir/name` atomically and records it.
+fn write_file(dir: &Path, name: &str, bytes: &[u8]) -> Result<WrittenFile> {
+    write_atomic(&dir.join(name), bytes)?;
+    Ok(WrittenFile {
+        name: name.to_string(),
+        bytes: bytes.len() as u64,
+    })
+}
+
 fn cube_metadata(
     quantity: &str,
     settings: &BakeSettings,
@@ -78,11 +87,7 @@ fn write_cube(
             format.name()
         ));
     }
-    write_atomic(&dir.join(name), &bytes)?;
-    Ok(WrittenFile {
-        name: name.to_string(),
-        bytes: bytes.len() as u64,
-    })
+    write_file(dir, name, &bytes)
 }
 
 /// Writes every product into `dir`; returns the files written and warnings.
@@ -139,21 +144,14 @@ pub fn write_bake(
             "coefficients": sh.iter().map(|c| c.to_vec()).collect::<Vec<_>>(),
         });
         let text = serde_json::to_string_pretty(&v).unwrap_or_default() + "\n";
-        write_atomic(&dir.join("sh9.json"), text.as_bytes())?;
-        files.push(WrittenFile {
-            name: "sh9.json".into(),
-            bytes: text.len() as u64,
-        });
+        files.push(write_file(dir, "sh9.json", text.as_bytes())?);
     }
     for lut in &products.luts {
         let plan = LutPlan::new(lut.width, lut.height, lut.variant)?;
+        let meta = lut_metadata(&plan, "rg16f");
         for ext in ["png", "ktx2"] {
             let name = format!("brdf_{}.{ext}", lut.variant.name());
-            let meta = lut_metadata(&plan, "rg16f");
-            crate::io::write_lut(&dir.join(&name), lut, &meta, KtxFormat::Rg16f, None)?;
-            let bytes = std::fs::metadata(dir.join(&name))
-                .map(|m| m.len())
-                .unwrap_or(0);
+            let bytes = crate::io::write_lut(&dir.join(&name), lut, &meta, KtxFormat::Rg16f, None)?;
             files.push(WrittenFile { name, bytes });
         }
     }
@@ -172,11 +170,7 @@ pub fn write_bake(
             ),
             ("ibl.x3d", manifest::x3d(&mf)),
         ] {
-            write_atomic(&dir.join(name), text.as_bytes())?;
-            files.push(WrittenFile {
-                name: name.into(),
-                bytes: text.len() as u64,
-            });
+            files.push(write_file(dir, name, text.as_bytes())?);
         }
     }
     Ok((files, warnings))

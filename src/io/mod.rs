@@ -80,7 +80,7 @@ impl Container {
 
 /// Writes a LUT to `path` in the container its extension names: KTX2 (`format` RG16F or
 /// RG32F, optional zstd), 16-bit PNG, or f32 EXR; metadata in each container's own
-/// key-value store. Atomic.
+/// key-value store. Atomic. Returns the number of bytes written.
 ///
 /// # Errors
 /// [`Error::UnsupportedFormat`] for another extension, [`Error::Encode`] if the values
@@ -91,7 +91,7 @@ pub fn write_lut(
     metadata: &std::collections::BTreeMap<String, String>,
     format: ktx2::KtxFormat,
     zstd_level: Option<i32>,
-) -> Result<()> {
+) -> Result<u64> {
     let pairs: Vec<(String, String)> = metadata
         .iter()
         .map(|(k, v)| (k.clone(), v.clone()))
@@ -119,5 +119,6 @@ pub fn write_lut(
         Container::Png => png::encode_rg16(lut.width, lut.height, &lut.texels, &pairs)?,
         Container::Exr => exr::encode_rg(lut.width, lut.height, &lut.texels, &pairs)?,
     };
-    atomic::write_atomic(path, &bytes)
+    atomic::write_atomic(path, &bytes)?;
+    Ok(bytes.len() as u64)
 }

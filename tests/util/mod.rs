@@ -65,3 +65,25 @@ pub fn write_probe(
     })
     .unwrap();
 }
+
+/// Every value of every level of a KTX2 cube written as RGBA16F or RGBA32F.
+pub fn ktx_values(path: &std::path::Path) -> Vec<f32> {
+    let bytes = std::fs::read(path).unwrap();
+    let r = ::ktx2::Reader::new(&bytes[..]).unwrap();
+    let f32s = r.header().type_size == 4;
+    r.levels()
+        .flat_map(|l| {
+            if f32s {
+                l.data
+                    .chunks_exact(4)
+                    .map(|b| f32::from_le_bytes(b.try_into().unwrap()))
+                    .collect::<Vec<_>>()
+            } else {
+                l.data
+                    .chunks_exact(2)
+                    .map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32())
+                    .collect()
+            }
+        })
+        .collect()
+}

@@ -6,6 +6,7 @@
     reason = "per-channel loops mirror the WGSL kernels and the formulas"
 )]
 
+use crate::backend::cpu::cube_from_directions;
 use crate::bake::plan::SpecularLevel;
 use crate::math::brdf::d_ggx;
 use crate::math::direction::{direction_to_equirect_texel, equirect_direction, CubeFace};
@@ -46,18 +47,6 @@ fn probe_samples(probe: &Equirect, sub: u32) -> Samples {
         }
     }
     s
-}
-
-fn cube_from(size: u32, f: impl Fn(CubeFace, u32, u32) -> [f64; 3] + Sync) -> Cubemap {
-    let texels = (0..6 * size * size)
-        .into_par_iter()
-        .map(|k| {
-            let face = CubeFace::from_index((k / (size * size)) as usize).unwrap_or(CubeFace::PosX);
-            let (i, j) = (k % size, (k / size) % size);
-            f(face, i, j).map(|v| v as f32)
-        })
-        .collect();
-    Cubemap { size, texels }
 }
 
 /// Level 0: the box (area) resample of the probe over each cube texel's footprint.
@@ -156,8 +145,7 @@ pub fn specular(probe: &Equirect, level: &SpecularLevel) -> Cubemap {
     let sub = ((2.0 * texel_angle / level.alpha.max(1e-6)).ceil() as u32).clamp(1, 16);
     let s = probe_samples(probe, sub);
     let alpha = level.alpha;
-    cube_from(level.size, |face, i, j| {
-        let r = crate::math::direction::cube_texel_direction(face, i, j, level.size);
+    cube_from_directions(level.size, |r| {
         let mut num = [0.0f64; 3];
         let mut den = 0.0;
         for k in 0..s.dirs.len() {
@@ -190,8 +178,7 @@ pub fn specular(probe: &Equirect, level: &SpecularLevel) -> Cubemap {
 pub fn irradiance(probe: &Equirect, size: u32) -> Cubemap {
     let sub = if probe.height < 64 { 2 } else { 1 };
     let s = probe_samples(probe, sub);
-    cube_from(size, |face, i, j| {
-        let n = crate::math::direction::cube_texel_direction(face, i, j, size);
+    cube_from_directions(size, |n| {
         let mut acc = [0.0f64; 3];
         let mut total = 0.0;
         for k in 0..s.dirs.len() {

@@ -11,15 +11,15 @@
     reason = "per-channel loops mirror the WGSL kernels"
 )]
 
+use crate::backend::cpu::cube_from_directions;
 use crate::backend::cpu::reference::area_resample_masked;
 use crate::bake::fast::{FastLevel, FastPlan};
 use crate::bake::plan::SpecularLevel;
-use crate::math::direction::{cube_texel_direction, equirect_texel_direction, CubeFace};
+use crate::math::direction::{equirect_texel_direction, CubeFace};
 use crate::math::solid_angle::{cube_texel_solid_angle, equirect_texel_solid_angle};
 use crate::texture::equirect::LUMINANCE;
 use crate::texture::{Cubemap, Equirect};
 use glam::DVec3;
-use rayon::prelude::*;
 
 /// A source texel: direction, radiance, solid angle (sr).
 #[derive(Clone, Copy, Debug)]
@@ -168,18 +168,6 @@ fn ggx_kernel(mu: f64, alpha: f64) -> f64 {
     a2 / (std::f64::consts::PI * denom * denom) * mu
 }
 
-fn cube_par(size: u32, f: impl Fn(DVec3) -> [f64; 3] + Sync) -> Cubemap {
-    let texels = (0..6 * size * size)
-        .into_par_iter()
-        .map(|k| {
-            let face = CubeFace::from_index((k / (size * size)) as usize).unwrap_or(CubeFace::PosX);
-            let (i, j) = (k % size, (k / size) % size);
-            f(cube_texel_direction(face, i, j, size)).map(|v| v as f32)
-        })
-        .collect();
-    Cubemap { size, texels }
-}
-
 /// One specular mip >= 1 by the fast plan.
 #[must_use]
 pub fn prefilter_level(
@@ -193,7 +181,7 @@ pub fn prefilter_level(
     let (n_near, n_far) = (fast.near_size.clamp(8, u32::MAX), fast.far_size);
     let f = (n_near / n_far).max(1);
     let alpha = level.alpha;
-    cube_par(level.size, |r| {
+    cube_from_directions(level.size, |r| {
         let mut num = [0.0f64; 3];
         let mut den = 0.0f64;
         let mut add = |t: &SourceTexel| {
@@ -244,7 +232,7 @@ pub fn irradiance(
     plan: &FastPlan,
 ) -> Cubemap {
     let src = pyramid.level(plan.irradiance_source);
-    cube_par(size, |n| {
+    cube_from_directions(size, |n| {
         let mut num = [0.0f64; 3];
         let mut den = 0.0;
         for t in src {
