@@ -11,6 +11,8 @@
 //! the probe's own resolution, so no firefly or lost energy comes from them.
 
 use crate::bake::plan::SpecularPlan;
+use crate::math::direction::{cube_texel_direction, CubeFace};
+use rayon::prelude::*;
 
 /// A fast-path preset.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -23,13 +25,39 @@ pub enum Preset {
     High,
 }
 
+/// The knobs that trade time for error (swept by `iblbake bench`; the presets are points
+/// on its measured Pareto front, `docs/bench/`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FastKnobs {
+    /// Source texels per lobe radius inside the cone (the near source resolution; the
+    /// analogue of a sampler's sample count and LOD bias).
+    pub per_lobe: f64,
+    /// Cone radius in lobe radii (how much of the tail is summed at the fine resolution).
+    pub cone_lobes: f64,
+    /// Near / far source face size ratio (a power of two).
+    pub far_ratio: u32,
+    /// Texels brighter than this many times the mean luminance are summed exactly
+    /// (the analogue of filtered importance sampling's firefly control; 0 turns it off).
+    pub sun_ratio: f64,
+}
+
 impl Preset {
-    /// (near texels per lobe radius, cone radius in lobe radii, far/near size ratio).
-    fn knobs(self) -> (f64, f64, u32) {
-        match self {
+    /// Every preset, fastest first.
+    pub const ALL: [Preset; 3] = [Preset::Draft, Preset::Default, Preset::High];
+
+    /// The preset's knobs.
+    #[must_use]
+    pub fn knobs(self) -> FastKnobs {
+        let (per_lobe, cone_lobes, far_ratio) = match self {
             Preset::Draft => (2.0, 3.0, 4),
             Preset::Default => (4.0, 4.0, 4),
             Preset::High => (8.0, 6.0, 2),
+        };
+        FastKnobs {
+            per_lobe,
+            cone_lobes,
+            far_ratio,
+            sun_ratio: 32.0,
         }
     }
 
@@ -53,6 +81,89 @@ pub struct FastLevel {
     pub far_size: u32,
     /// cos of the cone's radius (-1: everything is near).
     pub cone_cos: f64,
+    /// The cone's radius (radians; >= pi/2 when everything is near).
+    pub cone: f64,
+}
+
+/// Output tiles are `TILE` x `TILE` texels (a whole face when smaller): one GPU workgroup,
+/// one CPU task, one near/far split.
+pub const TILE: u32 = 8;
+
+/// Index of texel (`face`, `i`, `j`) in a source level of face size `n`: face-major, Morton
+/// (Z) order within a face, so the `f` x `f` children of a coarser texel are the `f * f`
+/// consecutive entries from `f * f *` (its own in-face index).
+#[must_use]
+pub fn source_index(face: usize, i: u32, j: u32, n: u32) -> usize {
+    let spread = |v: u32| {
+        let mut x = u64::from(v) & 0xffff;
+        x = (x | (x << 8)) & 0x00ff_00ff;
+        x = (x | (x << 4)) & 0x0f0f_0f0f;
+        x = (x | (x << 2)) & 0x3333_3333;
+        (x | (x << 1)) & 0x5555_5555
+    };
+    face * (n as usize) * (n as usize) + (spread(i) | (spread(j) << 1)) as usize
+}
+
+/// Number of output tiles per face side of a level of face size `size`.
+#[must_use]
+pub fn tiles_per_side(size: u32) -> u32 {
+    size.div_ceil(TILE.min(size))
+}
+
+impl FastLevel {
+    /// The near sets of every output tile of a level of face size `size`, tiles in
+    /// (face, row, column) order. A tile's near set is the far-level texels (by
+    /// [`source_index`], sorted) whose centre lies within the cone widened by the tile's
+    /// own angular radius, so every texel of the tile has its whole cone near; the rest is
+    /// far. All texels of a tile share the split, so near and far tile the sphere exactly
+    /// for each of them.
+    #[must_use]
+    pub fn tile_near_sets(&self, size: u32) -> Vec<Vec<u32>> {
+        let nf = self.far_size;
+        let count = 6 * nf * nf;
+        let per_side = tiles_per_side(size);
+        let t = TILE.min(size);
+        let mut far_dirs = vec![glam::DVec3::ZERO; count as usize];
+        for f in CubeFace::ALL {
+            for j in 0..nf {
+                for i in 0..nf {
+                    far_dirs[source_index(f.index(), i, j, nf)] = cube_texel_direction(f, i, j, nf);
+                }
+            }
+        }
+        let n = f64::from(size);
+        let coord = |k: u32| 2.0 * f64::from(k.min(size)) / n - 1.0;
+        (0..6 * per_side * per_side)
+            .into_par_iter()
+            .map(|k| {
+                if self.cone_cos <= -1.0 {
+                    return (0..count).collect();
+                }
+                let face = CubeFace::ALL[(k / (per_side * per_side)) as usize];
+                let (ti, tj) = (k % per_side, (k / per_side) % per_side);
+                let (a0, a1) = (coord(ti * t), coord(ti * t + t));
+                let (b0, b1) = (coord(tj * t), coord(tj * t + t));
+                let centre = face.direction(0.5 * (a0 + a1), 0.5 * (b0 + b1)).normalize();
+                let radius = [(a0, b0), (a1, b0), (a0, b1), (a1, b1)]
+                    .iter()
+                    .map(|&(a, b)| {
+                        centre
+                            .dot(face.direction(a, b).normalize())
+                            .clamp(-1.0, 1.0)
+                            .acos()
+                    })
+                    .fold(0.0, f64::max);
+                let reach = self.cone + radius;
+                if reach >= std::f64::consts::PI {
+                    return (0..count).collect();
+                }
+                let cos_reach = reach.cos();
+                (0..count)
+                    .filter(|&c| centre.dot(far_dirs[c as usize]) >= cos_reach)
+                    .collect()
+            })
+            .collect()
+    }
 }
 
 /// The fast plan for a specular plan.
@@ -76,7 +187,19 @@ impl FastPlan {
     /// in l (the half-vector's 1/25-of-peak angle is ~ 2.2 alpha / 2 for small alpha).
     #[must_use]
     pub fn new(spec: &SpecularPlan, preset: Preset) -> Self {
-        let (per_lobe, cone_lobes, far_ratio) = preset.knobs();
+        Self::with_knobs(spec, preset.knobs())
+    }
+
+    /// [`FastPlan::new`] with explicit knobs.
+    #[must_use]
+    pub fn with_knobs(spec: &SpecularPlan, knobs: FastKnobs) -> Self {
+        let FastKnobs {
+            per_lobe,
+            cone_lobes,
+            far_ratio,
+            sun_ratio,
+        } = knobs;
+        let far_ratio = far_ratio.max(1).next_power_of_two();
         let top = spec.levels[0].size.max(8);
         let levels: Vec<FastLevel> = spec
             .levels
@@ -96,6 +219,7 @@ impl FastPlan {
                     near_size: near,
                     far_size: far,
                     cone_cos,
+                    cone,
                 }
             })
             .collect();
@@ -109,7 +233,11 @@ impl FastPlan {
             levels,
             irradiance_source: 32.min(top),
             source_size: source_size.max(32.min(top)),
-            sun_ratio: 32.0,
+            sun_ratio: if sun_ratio > 0.0 {
+                sun_ratio
+            } else {
+                f64::INFINITY
+            },
             max_sun_texels: 4096,
         }
     }

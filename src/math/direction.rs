@@ -158,10 +158,107 @@ pub fn direction_to_equirect_texel(d: DVec3, w: u32, h: u32) -> (u32, u32) {
     (x, y)
 }
 
+/// Finds the equirect texel of many nearby directions without a transcendental per
+/// direction: from a guess, it steps across the row boundaries (planes of constant
+/// theta, compared by cos) and the column boundaries (half-planes of constant phi,
+/// compared by the sign of a 2D cross product) until the direction lies inside. The
+/// same texel as [`direction_to_equirect_texel`] except exactly on a boundary.
+#[derive(Clone, Debug)]
+pub struct EquirectLocator {
+    w: u32,
+    h: u32,
+    /// cos(pi k / h), k = 0..=h: the top of row k.
+    row_cos: Vec<f64>,
+    /// (cos, sin) of phi_k = 2 pi k / w - pi, k = 0..w: the start of column k.
+    col_cs: Vec<(f64, f64)>,
+}
+
+impl EquirectLocator {
+    /// The locator of a `w` x `h` probe.
+    #[must_use]
+    pub fn new(w: u32, h: u32) -> Self {
+        EquirectLocator {
+            w,
+            h,
+            row_cos: (0..=h)
+                .map(|k| (PI * f64::from(k) / f64::from(h)).cos())
+                .collect(),
+            col_cs: (0..w)
+                .map(|k| {
+                    let p = 2.0 * PI * f64::from(k) / f64::from(w) - PI;
+                    (p.cos(), p.sin())
+                })
+                .collect(),
+        }
+    }
+
+    /// The texel of direction `d` (non-zero, need not be unit), starting at `guess`
+    /// (a texel near it, e.g. the previous direction's); falls back to the closed form
+    /// after a few steps (at the poles, where columns converge).
+    #[must_use]
+    pub fn locate(&self, d: DVec3, guess: (u32, u32)) -> (u32, u32) {
+        const MAX_STEPS: u32 = 8;
+        let (w, h) = (self.w, self.h);
+        let direct = || direction_to_equirect_texel(d.normalize(), w, h);
+        let ct = d.y / d.length();
+        let mut y = guess.1.min(h - 1);
+        let mut steps = 0;
+        while y > 0 && ct > self.row_cos[y as usize] {
+            y -= 1;
+            steps += 1;
+        }
+        while y + 1 < h && ct <= self.row_cos[y as usize + 1] {
+            y += 1;
+            steps += 1;
+        }
+        if steps > MAX_STEPS {
+            return direct();
+        }
+        // Past the start of column k: sin(phi - phi_k) >= 0, i.e. z cos phi_k - x sin phi_k >= 0.
+        let past = |k: u32| {
+            let (c, s) = self.col_cs[k as usize];
+            d.z * c - d.x * s >= 0.0
+        };
+        let mut x = guess.0.min(w - 1);
+        for _ in 0..MAX_STEPS {
+            let next = if x + 1 == w { 0 } else { x + 1 };
+            if !past(x) {
+                x = if x == 0 { w - 1 } else { x - 1 };
+            } else if past(next) && w > 2 {
+                x = next;
+            } else {
+                return (x, y);
+            }
+        }
+        direct()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::math::sequence::SplitMix64;
+
+    #[test]
+    fn locator_agrees_with_the_closed_form() {
+        let mut rng = SplitMix64::new(7);
+        for (w, h) in [(4, 2), (64, 32), (2048, 1024)] {
+            let loc = EquirectLocator::new(w, h);
+            let mut guess = (0, 0);
+            for _ in 0..20_000 {
+                let d = random_dir(&mut rng);
+                let want = direction_to_equirect_texel(d, w, h);
+                let got = loc.locate(d * 3.0, guess);
+                assert_eq!(got, want, "{w}x{h} {d:?} from {guess:?}");
+                // Alternate far guesses and near ones.
+                guess = if rng.next_f64() < 0.5 {
+                    got
+                } else {
+                    (0, h - 1)
+                };
+            }
+        }
+    }
 
     fn random_dir(rng: &mut SplitMix64) -> DVec3 {
         loop {

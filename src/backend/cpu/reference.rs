@@ -9,7 +9,9 @@
 use crate::backend::cpu::cube_from_directions;
 use crate::bake::plan::SpecularLevel;
 use crate::math::brdf::d_ggx;
-use crate::math::direction::{direction_to_equirect_texel, equirect_direction, CubeFace};
+use crate::math::direction::{
+    direction_to_equirect_texel, equirect_direction, CubeFace, EquirectLocator,
+};
 use crate::math::sh::{sh9_basis, IRRADIANCE_BAND_FACTOR};
 use crate::math::solid_angle::{cube_rect_solid_angle, equirect_texel_solid_angle};
 use crate::texture::{Cubemap, Equirect};
@@ -84,6 +86,7 @@ pub fn area_resample_masked(
     } else {
         Vec::new()
     };
+    let locator = EquirectLocator::new(probe.width, probe.height);
     let both: Vec<([f32; 3], [f32; 3])> = (0..6 * size * size)
         .into_par_iter()
         .map(|k| {
@@ -92,6 +95,9 @@ pub fn area_resample_masked(
             let mut acc = [0.0f64; 3];
             let mut rest = [0.0f64; 3];
             let mut total = 0.0;
+            // Neighbouring sub-cells fall in the same or a neighbouring probe texel: each
+            // lookup starts from the last one.
+            let mut guess = None;
             for sj in 0..s {
                 for si in 0..s {
                     let (ci, cj) = (i * s + si, j * s + sj);
@@ -99,13 +105,17 @@ pub fn area_resample_masked(
                         .get((cj * cells + ci) as usize)
                         .copied()
                         .unwrap_or_else(|| cell_dw(ci, cj));
-                    let d = face
-                        .direction(
-                            0.5 * (coord(ci) + coord(ci + 1)),
-                            0.5 * (coord(cj) + coord(cj + 1)),
-                        )
-                        .normalize();
-                    let (x, y) = direction_to_equirect_texel(d, probe.width, probe.height);
+                    let d = face.direction(
+                        0.5 * (coord(ci) + coord(ci + 1)),
+                        0.5 * (coord(cj) + coord(cj + 1)),
+                    );
+                    let (x, y) = match guess {
+                        Some(g) => locator.locate(d, g),
+                        None => {
+                            direction_to_equirect_texel(d.normalize(), probe.width, probe.height)
+                        }
+                    };
+                    guess = Some((x, y));
                     let idx = (y * probe.width + x) as usize;
                     let t = probe.texels[idx];
                     let keep = sparse.is_none_or(|m| !m[idx]);

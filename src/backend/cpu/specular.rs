@@ -11,31 +11,86 @@
     reason = "per-channel loops mirror the WGSL kernels"
 )]
 
-use crate::backend::cpu::cube_from_directions;
 use crate::backend::cpu::reference::area_resample_masked;
-use crate::bake::fast::{FastLevel, FastPlan};
+use crate::bake::fast::{source_index, tiles_per_side, FastLevel, FastPlan, TILE};
 use crate::bake::plan::SpecularLevel;
-use crate::math::direction::{equirect_texel_direction, CubeFace};
+use crate::math::direction::{cube_texel_direction, equirect_texel_direction, CubeFace};
 use crate::math::solid_angle::{cube_texel_solid_angle, equirect_texel_solid_angle};
 use crate::texture::equirect::LUMINANCE;
 use crate::texture::{Cubemap, Equirect};
 use glam::DVec3;
 
-/// A source texel: direction, radiance, solid angle (sr).
-#[derive(Clone, Copy, Debug)]
-pub struct SourceTexel {
-    /// Unit direction of the texel centre.
-    pub dir: DVec3,
-    /// Radiance, RGB.
-    pub radiance: [f64; 3],
+/// A set of source texels as f32 structure-of-arrays (the layout the WGSL kernels read
+/// too): unit direction, radiance times solid angle, solid angle (sr). A cube level is in
+/// `bake::fast::source_index` order; the sparse set in brightness order.
+#[derive(Clone, Debug, Default)]
+pub struct SourceSet {
+    /// Face size of a cube level; 0 for the sparse set.
+    pub size: u32,
+    /// Direction components.
+    pub dir: [Vec<f32>; 3],
+    /// Radiance x solid angle, RGB.
+    pub weighted: [Vec<f32>; 3],
     /// Solid angle.
-    pub omega: f64,
+    pub omega: Vec<f32>,
 }
 
-/// The box-filtered source cubes, largest first, each as texels in memory order.
+impl SourceSet {
+    /// Number of texels.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.omega.len()
+    }
+
+    /// Whether the set is empty.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.omega.is_empty()
+    }
+
+    fn push(&mut self, dir: DVec3, radiance: [f64; 3], omega: f64) {
+        for (c, v) in self.dir.iter_mut().zip(dir.to_array()) {
+            c.push(v as f32);
+        }
+        for (c, v) in self.weighted.iter_mut().zip(radiance) {
+            c.push((v * omega) as f32);
+        }
+        self.omega.push(omega as f32);
+    }
+
+    /// The texels of a box-filtered cube level, in `source_index` order.
+    fn from_cube(c: &Cubemap) -> Self {
+        let n = c.size;
+        let count = 6 * (n * n) as usize;
+        let mut order = vec![(0usize, 0u32, 0u32); count];
+        for face in CubeFace::ALL {
+            for j in 0..n {
+                for i in 0..n {
+                    order[source_index(face.index(), i, j, n)] = (face.index(), i, j);
+                }
+            }
+        }
+        let mut set = SourceSet {
+            size: n,
+            ..SourceSet::default()
+        };
+        for (f, i, j) in order {
+            let face = CubeFace::ALL[f];
+            let t = c.get(face, i, j);
+            set.push(
+                cube_texel_direction(face, i, j, n),
+                t.map(f64::from),
+                cube_texel_solid_angle(i, j, n),
+            );
+        }
+        set
+    }
+}
+
+/// The box-filtered source cubes, largest first.
 #[derive(Clone, Debug)]
 pub struct SourcePyramid {
-    levels: Vec<(u32, Vec<SourceTexel>)>,
+    levels: Vec<SourceSet>,
 }
 
 impl SourcePyramid {
@@ -52,21 +107,11 @@ impl SourcePyramid {
     /// `max_size` (the larger levels are not kept), then to 8.
     #[must_use]
     pub fn from_cube(top: &Cubemap, max_size: u32) -> Self {
-        let to_texels = |c: &Cubemap| -> Vec<SourceTexel> {
-            Cubemap::texel_directions(c.size)
-                .zip(&c.texels)
-                .map(|((_, i, j, d), t)| SourceTexel {
-                    dir: d,
-                    radiance: t.map(f64::from),
-                    omega: cube_texel_solid_angle(i, j, c.size),
-                })
-                .collect()
-        };
         let mut levels = Vec::new();
         let mut cube = top.clone();
         loop {
             if cube.size <= max_size.max(8) {
-                levels.push((cube.size, to_texels(&cube)));
+                levels.push(SourceSet::from_cube(&cube));
             }
             if cube.size <= 8 {
                 break;
@@ -78,10 +123,10 @@ impl SourcePyramid {
 
     /// The level of face size `size`.
     #[must_use]
-    pub fn level(&self, size: u32) -> &[SourceTexel] {
-        let top = self.levels[0].0;
+    pub fn level(&self, size: u32) -> &SourceSet {
+        let top = self.levels[0].size;
         let k = (top / size.clamp(8, top)).trailing_zeros() as usize;
-        &self.levels[k.min(self.levels.len() - 1)].1
+        &self.levels[k.min(self.levels.len() - 1)]
     }
 }
 
@@ -117,7 +162,7 @@ fn merge_2x2(c: &Cubemap) -> Cubemap {
 /// them over the probe (for the source, where they count as black) and the sparse set
 /// itself, summed exactly.
 #[must_use]
-pub fn split_sun(probe: &Equirect, plan: &FastPlan) -> (Vec<bool>, Vec<SourceTexel>) {
+pub fn split_sun(probe: &Equirect, plan: &FastPlan) -> (Vec<bool>, SourceSet) {
     let (w, h) = (probe.width, probe.height);
     let lum = |t: &[f32; 3]| (0..3).map(|c| LUMINANCE[c] * f64::from(t[c])).sum::<f64>();
     let mut mean = 0.0;
@@ -140,115 +185,228 @@ pub fn split_sun(probe: &Equirect, plan: &FastPlan) -> (Vec<bool>, Vec<SourceTex
     bright.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     bright.truncate(plan.max_sun_texels);
     let mut mask = vec![false; probe.texels.len()];
-    let sun = bright
-        .iter()
-        .map(|&(_, k)| {
-            let (x, y) = (k as u32 % w, k as u32 / w);
-            mask[k] = true;
-            SourceTexel {
-                dir: equirect_texel_direction(x, y, w, h),
-                radiance: probe.texels[k].map(f64::from),
-                omega: equirect_texel_solid_angle(y, w, h),
-            }
-        })
-        .collect();
+    let mut sun = SourceSet::default();
+    for &(_, k) in &bright {
+        let (x, y) = (k as u32 % w, k as u32 / w);
+        mask[k] = true;
+        sun.push(
+            equirect_texel_direction(x, y, w, h),
+            probe.texels[k].map(f64::from),
+            equirect_texel_solid_angle(y, w, h),
+        );
+    }
     (mask, sun)
 }
 
-/// The GGX kernel K(mu) = D(h) mu for mu = R.l > 0, else 0. With (R.h)^2 = (1 + mu)/2
-/// the NDF's denominator (1 - (n.h)^2) + alpha^2 (n.h)^2 is (1 - mu)/2 + alpha^2 (1 + mu)/2:
-/// no square root, and no cancellation near mu = 1 (`math::brdf::d_ggx` in other terms).
-#[inline]
-fn ggx_kernel(mu: f64, alpha: f64) -> f64 {
-    if mu <= 0.0 {
-        return 0.0;
+/// Lanes of the vector loops (8 f32: two SSE registers, one AVX register).
+const LANES: usize = 8;
+
+/// Per-lane partial sums: kernel-weighted solid angle and radiance.
+#[derive(Clone, Copy, Default)]
+struct Acc {
+    den: [f32; LANES],
+    num: [[f32; LANES]; 3],
+}
+
+impl Acc {
+    /// The lanes summed in a fixed order, in f64.
+    fn total(&self) -> (f64, [f64; 3]) {
+        let sum = |l: &[f32; LANES]| l.iter().map(|&v| f64::from(v)).sum::<f64>();
+        (sum(&self.den), self.num.each_ref().map(sum))
     }
-    let a2 = alpha * alpha;
-    let denom = 0.5 * ((1.0 - mu) + a2 * (1.0 + mu));
-    a2 / (std::f64::consts::PI * denom * denom) * mu
+}
+
+/// The kernel of both sums, K = max(mu, 0) / (a2 + c q)^2, with q = 1 - mu = |r - l|^2 / 2
+/// for unit r and l (no cancellation near mu = 1, where the GGX lobe's peak is).
+/// For GGX with (R.h)^2 = (1 + mu) / 2 the NDF's denominator (1 - (n.h)^2) + alpha^2
+/// (n.h)^2 is a2 + q (1 - a2) / 2 with a2 = alpha^2, so c = (1 - a2) / 2; the constant
+/// factor alpha^2 / pi cancels between numerator and denominator. With a2 = 1, c = 0 the
+/// kernel is the clamped cosine of the irradiance.
+#[derive(Clone, Copy)]
+struct Kernel {
+    r: [f32; 3],
+    a2: f32,
+    c: f32,
+}
+
+impl Kernel {
+    #[inline(always)]
+    fn weight(&self, x: f32, y: f32, z: f32) -> f32 {
+        let (dx, dy, dz) = (self.r[0] - x, self.r[1] - y, self.r[2] - z);
+        let q = 0.5 * (dx * dx + dy * dy + dz * dz);
+        let t = self.a2 + self.c * q;
+        (1.0 - q).max(0.0) / (t * t)
+    }
+
+    /// Adds `src[lo..hi]` (weights times `mask`, when `MASKED`) into `acc`: whole chunks
+    /// lane by lane, the rest into the first lanes, so the order is fixed per texel.
+    #[inline(always)]
+    fn sum<const MASKED: bool>(
+        &self,
+        src: &SourceSet,
+        lo: usize,
+        hi: usize,
+        mask: &[f32],
+        acc: &mut Acc,
+    ) {
+        const ZERO: [f32; LANES] = [0.0; LANES];
+        // Fixed-size views keep the lane loop free of bounds checks, so it vectorises.
+        let chunk = |v: &[f32], k: usize| -> [f32; LANES] {
+            v.get(k..k + LANES)
+                .and_then(|c| <[f32; LANES]>::try_from(c).ok())
+                .unwrap_or(ZERO)
+        };
+        let n = hi - lo;
+        let whole = lo + n - n % LANES;
+        let mut k = lo;
+        while k < whole {
+            let (x, y, z) = (
+                chunk(&src.dir[0], k),
+                chunk(&src.dir[1], k),
+                chunk(&src.dir[2], k),
+            );
+            let w = chunk(&src.omega, k);
+            let (r, g, b) = (
+                chunk(&src.weighted[0], k),
+                chunk(&src.weighted[1], k),
+                chunk(&src.weighted[2], k),
+            );
+            let m = if MASKED { chunk(mask, k) } else { ZERO };
+            for l in 0..LANES {
+                let mut kw = self.weight(x[l], y[l], z[l]);
+                if MASKED {
+                    kw *= m[l];
+                }
+                acc.den[l] += kw * w[l];
+                acc.num[0][l] += kw * r[l];
+                acc.num[1][l] += kw * g[l];
+                acc.num[2][l] += kw * b[l];
+            }
+            k += LANES;
+        }
+        for (l, i) in (whole..hi).enumerate() {
+            let mut kw = self.weight(src.dir[0][i], src.dir[1][i], src.dir[2][i]);
+            if MASKED {
+                kw *= mask[i];
+            }
+            acc.den[l] += kw * src.omega[i];
+            for c in 0..3 {
+                acc.num[c][l] += kw * src.weighted[c][i];
+            }
+        }
+    }
+}
+
+/// Runs the tile kernel `f(tile index, unit texel directions in row order)` over every
+/// output tile of a cube of `size` in parallel and assembles the cube.
+fn cube_from_tiles(size: u32, f: impl Fn(usize, &[[f32; 3]]) -> Vec<[f32; 3]> + Sync) -> Cubemap {
+    use rayon::prelude::*;
+    let t = TILE.min(size);
+    let per_side = tiles_per_side(size);
+    let tiles: Vec<Vec<[f32; 3]>> = (0..6 * per_side * per_side)
+        .into_par_iter()
+        .map(|k| {
+            let face = CubeFace::ALL[(k / (per_side * per_side)) as usize];
+            let (ti, tj) = (k % per_side, (k / per_side) % per_side);
+            let dirs: Vec<[f32; 3]> = (0..t * t)
+                .map(|e| {
+                    let d = cube_texel_direction(face, ti * t + e % t, tj * t + e / t, size);
+                    d.to_array().map(|v| v as f32)
+                })
+                .collect();
+            f(k as usize, &dirs)
+        })
+        .collect();
+    let mut cube = Cubemap::new(size);
+    for (k, tile) in tiles.iter().enumerate() {
+        let k = k as u32;
+        let face = CubeFace::ALL[(k / (per_side * per_side)) as usize];
+        let (ti, tj) = (k % per_side, (k / per_side) % per_side);
+        for (e, v) in tile.iter().enumerate() {
+            let e = e as u32;
+            let idx = cube.index(face, ti * t + e % t, tj * t + e / t);
+            cube.texels[idx] = *v;
+        }
+    }
+    cube
+}
+
+/// num / den of a texel's sums (the sparse set adds to the numerator only).
+fn resolve(main: &Acc, sparse: &Acc) -> [f32; 3] {
+    let (den, num) = main.total();
+    let (_, extra) = sparse.total();
+    if den > 0.0 {
+        std::array::from_fn(|c| ((num[c] + extra[c]) / den) as f32)
+    } else {
+        [0.0; 3]
+    }
 }
 
 /// One specular mip >= 1 by the fast plan.
 #[must_use]
 pub fn prefilter_level(
     pyramid: &SourcePyramid,
-    sun: &[SourceTexel],
+    sun: &SourceSet,
     level: &SpecularLevel,
     fast: &FastLevel,
 ) -> Cubemap {
     let near = pyramid.level(fast.near_size);
     let far = pyramid.level(fast.far_size);
-    let (n_near, n_far) = (fast.near_size.clamp(8, u32::MAX), fast.far_size);
-    let f = (n_near / n_far).max(1);
-    let alpha = level.alpha;
-    cube_from_directions(level.size, |r| {
-        let mut num = [0.0f64; 3];
-        let mut den = 0.0f64;
-        let mut add = |t: &SourceTexel| {
-            let w = ggx_kernel(r.dot(t.dir), alpha) * t.omega;
-            if w > 0.0 {
-                den += w;
-                for c in 0..3 {
-                    num[c] += t.radiance[c] * w;
+    let children = ((near.size / far.size.max(1)).max(1) as usize).pow(2);
+    let sets = fast.tile_near_sets(level.size);
+    let a2 = (level.alpha * level.alpha) as f32;
+    cube_from_tiles(level.size, |tile, dirs| {
+        // Far: every coarse texel outside the tile's near set. Near: the children of the
+        // coarse texels in it, which are consecutive runs in the Morton layout.
+        let mut mask = vec![1.0f32; far.len()];
+        let mut runs: Vec<(usize, usize)> = Vec::new();
+        for &c in &sets[tile] {
+            let c = c as usize;
+            mask[c] = 0.0;
+            match runs.last_mut() {
+                Some(r) if r.1 == c * children => r.1 = (c + 1) * children,
+                _ => runs.push((c * children, (c + 1) * children)),
+            }
+        }
+        let far_mask = (sets[tile].len() < far.len()).then_some(&mask[..]);
+        dirs.iter()
+            .map(|&r| {
+                let kernel = Kernel {
+                    r,
+                    a2,
+                    c: 0.5 * (1.0 - a2),
+                };
+                let mut acc = Acc::default();
+                if let Some(m) = far_mask {
+                    kernel.sum::<true>(far, 0, far.len(), m, &mut acc);
                 }
-            }
-        };
-        for (k, c) in far.iter().enumerate() {
-            if fast.cone_cos > -1.0 && r.dot(c.dir) < fast.cone_cos {
-                add(c);
-                continue;
-            }
-            // Inside the cone: the coarse texel's f x f children at the near level.
-            let face = k as u32 / (n_far * n_far);
-            let (ii, jj) = (k as u32 % n_far, (k as u32 / n_far) % n_far);
-            for dj in 0..f {
-                let row = (face * n_near + jj * f + dj) * n_near + ii * f;
-                for di in 0..f {
-                    add(&near[(row + di) as usize]);
+                for &(lo, hi) in &runs {
+                    kernel.sum::<false>(near, lo, hi, &[], &mut acc);
                 }
-            }
-        }
-        for s in sun {
-            let w = ggx_kernel(r.dot(s.dir), alpha) * s.omega;
-            for c in 0..3 {
-                num[c] += s.radiance[c] * w;
-            }
-        }
-        if den > 0.0 {
-            num.map(|v| v / den)
-        } else {
-            [0.0; 3]
-        }
+                let mut extra = Acc::default();
+                kernel.sum::<false>(sun, 0, sun.len(), &[], &mut extra);
+                resolve(&acc, &extra)
+            })
+            .collect()
     })
 }
 
 /// Irradiance by the fast plan: the clamped cosine over the whole remainder at
 /// `plan.irradiance_source`, plus the sparse set, normalised by the remainder's weight.
 #[must_use]
-pub fn irradiance(
-    pyramid: &SourcePyramid,
-    sun: &[SourceTexel],
-    size: u32,
-    plan: &FastPlan,
-) -> Cubemap {
+pub fn irradiance(pyramid: &SourcePyramid, sun: &SourceSet, size: u32, plan: &FastPlan) -> Cubemap {
     let src = pyramid.level(plan.irradiance_source);
-    cube_from_directions(size, |n| {
-        let mut num = [0.0f64; 3];
-        let mut den = 0.0;
-        for t in src {
-            let w = n.dot(t.dir).max(0.0) * t.omega;
-            den += w;
-            for c in 0..3 {
-                num[c] += t.radiance[c] * w;
-            }
-        }
-        for s in sun {
-            let w = n.dot(s.dir).max(0.0) * s.omega;
-            for c in 0..3 {
-                num[c] += s.radiance[c] * w;
-            }
-        }
-        num.map(|v| v / den)
+    cube_from_tiles(size, |_, dirs| {
+        dirs.iter()
+            .map(|&r| {
+                let kernel = Kernel { r, a2: 1.0, c: 0.0 };
+                let mut acc = Acc::default();
+                kernel.sum::<false>(src, 0, src.len(), &[], &mut acc);
+                let mut extra = Acc::default();
+                kernel.sum::<false>(sun, 0, sun.len(), &[], &mut extra);
+                resolve(&acc, &extra)
+            })
+            .collect()
     })
 }
 
@@ -257,17 +415,27 @@ mod tests {
     use super::*;
 
     #[test]
-    fn kernel_matches_the_ndf_of_the_half_vector() {
-        for alpha in [1e-3, 0.0625, 0.5, 1.0] {
-            for mu in [1e-6, 0.1, 0.5, 0.99, 1.0] {
-                let want = crate::math::brdf::d_ggx(((1.0 + mu) * 0.5f64).sqrt(), alpha) * mu;
-                let got = ggx_kernel(mu, alpha);
+    fn kernel_is_the_ndf_of_the_half_vector_up_to_a_constant() {
+        for alpha in [1e-2f64, 0.0625, 0.5, 1.0] {
+            let a2 = alpha * alpha;
+            let kernel = Kernel {
+                r: [0.0, 0.0, 1.0],
+                a2: a2 as f32,
+                c: (0.5 * (1.0 - a2)) as f32,
+            };
+            for mu in [1e-3f64, 0.1, 0.5, 0.99, 1.0] {
+                let l = DVec3::new((1.0 - mu * mu).sqrt(), 0.0, mu);
+                let want = crate::math::brdf::d_ggx(((1.0 + mu) * 0.5f64).sqrt(), alpha)
+                    * mu
+                    * std::f64::consts::PI
+                    / a2;
+                let got = f64::from(kernel.weight(l.x as f32, l.y as f32, l.z as f32));
                 assert!(
-                    (got / want - 1.0).abs() < 1e-9,
+                    (got / want - 1.0).abs() < 1e-4,
                     "alpha={alpha} mu={mu}: {got} vs {want}"
                 );
             }
-            assert_eq!(ggx_kernel(-0.1, alpha), 0.0);
+            assert_eq!(kernel.weight(0.0, 0.99f32.sqrt(), -0.1), 0.0);
         }
     }
 }
