@@ -10,6 +10,7 @@
 
 pub mod backend;
 pub mod bake;
+pub mod bench;
 pub mod compare;
 pub mod error;
 pub mod io;

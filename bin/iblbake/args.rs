@@ -85,6 +85,29 @@ pub enum Command {
         #[arg(long, value_parser = clap::value_parser!(i32).range(1..=22))]
         zstd: Option<i32>,
     },
+    /// Measure time against error: sweep the fast path's knobs over the probes, time
+    /// whole bakes (median of --runs after a warm-up) and compare every point with the
+    /// brute-force reference; writes raw.csv, summary.md, plot.png and plot.svg.
+    Bench {
+        /// Probes to bench (default: the three in testdata/). Each narrower than 2048 is
+        /// also benched nearest-upsampled to 2048x1024, the target case.
+        probes: Vec<PathBuf>,
+        /// Report folder (default: docs/bench/<date>-<cores>cpu-<arch>).
+        #[arg(short = 'o', long)]
+        output: Option<PathBuf>,
+        /// Timed runs per point, after one warm-up run.
+        #[arg(long, default_value_t = 5)]
+        runs: usize,
+        /// The presets only (no sweep, no scaling series).
+        #[arg(long)]
+        quick: bool,
+        /// Skip the scaling series (face 128..1024, probe 512x256..8192x4096).
+        #[arg(long)]
+        no_scaling: bool,
+        /// Another iblbake binary to time side by side with this one (as processes).
+        #[arg(long)]
+        baseline: Option<PathBuf>,
+    },
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]

@@ -79,11 +79,6 @@ fn run(cli: Cli) -> Result<()> {
                 sanitize,
             };
             check_output_folder(&output)?;
-            let t = std::time::Instant::now();
-            let mut equirect = iblbake::io::read_probe(&probe)?;
-            let decode_s = t.elapsed().as_secs_f64();
-            let probe_report = iblbake::bake::probe::prepare(&mut equirect, &probe, sanitize)?;
-            let hash = iblbake::io::bake::sha256_file(&probe)?;
             // Progress on stderr only when it is a terminal: a build system sees nothing.
             let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
             let done = std::cell::Cell::new(0usize);
@@ -103,37 +98,24 @@ fn run(cli: Cli) -> Result<()> {
             } else {
                 iblbake::io::lut_cache::default_dir()
             };
-            let luts = |p: &LutPlan| {
-                iblbake::io::lut_cache::load_or_build(cache.as_deref(), p, || {
-                    iblbake::backend::cpu::brdf_lut::brdf_lut(p)
-                })
-            };
-            let mut products =
-                iblbake::bake::pipeline::compute(&equirect, &settings, &plan, &progress, &luts)?;
+            let run = iblbake::io::bake::run_bake(
+                &probe,
+                &output,
+                &settings,
+                &plan,
+                cache.as_deref(),
+                &progress,
+            );
             if tty {
                 eprintln!();
             }
-            products
-                .stage_seconds
-                .insert(0, ("decode".into(), decode_s));
-            if !output.is_dir() {
-                std::fs::create_dir(&output).with_context(|| {
-                    format!("{}: cannot create the output folder", output.display())
-                })?;
-            }
-            let t = std::time::Instant::now();
-            let (files, mut warnings) =
-                iblbake::io::bake::write_bake(&output, &products, &settings, &plan, &hash)?;
-            products
-                .stage_seconds
-                .push(("write".into(), t.elapsed().as_secs_f64()));
-            if probe_report.negatives_clamped > 0 {
-                warnings.push(format!(
-                    "{}: {} negative channel values clamped to 0",
-                    probe.display(),
-                    probe_report.negatives_clamped
-                ));
-            }
+            let iblbake::io::bake::BakeRun {
+                products,
+                files,
+                warnings,
+                source_hash: hash,
+                probe_report,
+            } = run?;
             for w in &warnings {
                 eprintln!("iblbake: warning: {w}");
             }
@@ -151,6 +133,14 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+        Command::Bench {
+            probes,
+            output,
+            runs,
+            quick,
+            no_scaling,
+            baseline,
+        } => bench(probes, output, runs, quick, no_scaling, baseline),
         Command::Lut {
             variant,
             size,
@@ -175,6 +165,90 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// `iblbake bench`.
+fn bench(
+    probes: Vec<std::path::PathBuf>,
+    output: Option<std::path::PathBuf>,
+    runs: usize,
+    quick: bool,
+    no_scaling: bool,
+    baseline: Option<std::path::PathBuf>,
+) -> Result<()> {
+    use std::path::PathBuf;
+    if runs == 0 {
+        anyhow::bail!("invalid --runs 0: need at least one timed run");
+    }
+    let probes = if probes.is_empty() {
+        [
+            "blender_studio.exr",
+            "blender_sunset.hdr",
+            "pmndrs_apartment.exr",
+        ]
+        .iter()
+        .map(|p| PathBuf::from("testdata").join(p))
+        .collect()
+    } else {
+        probes
+    };
+    for p in &probes {
+        if !p.is_file() {
+            anyhow::bail!("{}: no such probe", p.display());
+        }
+    }
+    if let Some(b) = &baseline {
+        if !b.is_file() {
+            anyhow::bail!("{}: no such baseline binary", b.display());
+        }
+    }
+    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let date = std::process::Command::new("date")
+        .arg("+%Y-%m-%d")
+        .output()
+        .ok()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .filter(|d| !d.is_empty())
+        .unwrap_or_else(|| "undated".into());
+    let commit = std::process::Command::new("git")
+        .args(["describe", "--always", "--dirty"])
+        .output()
+        .ok()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .filter(|c| !c.is_empty())
+        .unwrap_or_else(|| "unknown".into());
+    let machine_id = format!("{cores}cpu-{}", std::env::consts::ARCH);
+    let out =
+        output.unwrap_or_else(|| PathBuf::from("docs/bench").join(format!("{date}-{machine_id}")));
+    let cache_dir = iblbake::io::lut_cache::default_dir()
+        .unwrap_or_else(|| PathBuf::from("target"))
+        .join("bench");
+    let cfg = iblbake::io::bench::BenchConfig {
+        probes,
+        out,
+        runs,
+        quick,
+        scaling: !quick && !no_scaling,
+        this_binary: std::env::current_exe().ok(),
+        baseline,
+        cache_dir,
+        command: std::env::args().collect::<Vec<_>>().join(" "),
+        commit,
+        machine: format!("{machine_id} ({cpu}, {cores} threads, release build)"),
+    };
+    let report = iblbake::io::bench::run(&cfg, &|line| eprintln!("bench: {line}"))?;
+    iblbake::io::bench::write_report(&cfg, &report)?;
+    eprintln!("bench: wrote {}", cfg.out.display());
+    Ok(())
 }
 
 /// Number of progress steps `compute` reports for these settings.

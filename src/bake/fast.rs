@@ -14,6 +14,31 @@ use crate::bake::plan::SpecularPlan;
 use crate::math::direction::{cube_texel_direction, CubeFace};
 use rayon::prelude::*;
 
+/// How level 0's box (area) resample integrates the probe over a cube texel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct AreaRule {
+    /// Points per texel edge of the footprint polygon (0: sub-cells everywhere). The
+    /// texel's edges are great-circle arcs; in (phi, z) they are curves, followed by
+    /// this many chords each, so the area error is O(edge^3 / segments^2).
+    pub segments: u32,
+    /// Sub-cells per probe texel width, where the polygon is not used (within ~5.7 deg
+    /// of a pole, where phi degenerates): each sub-cell looks the probe up at its centre.
+    pub density: u32,
+}
+
+impl AreaRule {
+    /// The fast path's default and `--quality reference`'s level 0.
+    pub const DEFAULT: AreaRule = AreaRule {
+        segments: 2,
+        density: 4,
+    };
+    /// The bench's reference for level 0.
+    pub const FINE: AreaRule = AreaRule {
+        segments: 16,
+        density: 16,
+    };
+}
+
 /// A fast-path preset.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Preset {
@@ -39,6 +64,25 @@ pub struct FastKnobs {
     /// Texels brighter than this many times the mean luminance are summed exactly
     /// (the analogue of filtered importance sampling's firefly control; 0 turns it off).
     pub sun_ratio: f64,
+    /// Level 0's area resample: chords per texel edge of the footprint polygon.
+    pub segments: u32,
+    /// Level 0's area resample near the poles: sub-cells per probe texel width.
+    pub density: u32,
+}
+
+impl std::fmt::Display for FastKnobs {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "per-lobe={} cone={} far-ratio={} sun-ratio={} segments={} density={}",
+            self.per_lobe,
+            self.cone_lobes,
+            self.far_ratio,
+            self.sun_ratio,
+            self.segments,
+            self.density
+        )
+    }
 }
 
 impl Preset {
@@ -58,6 +102,8 @@ impl Preset {
             cone_lobes,
             far_ratio,
             sun_ratio: 32.0,
+            segments: AreaRule::DEFAULT.segments,
+            density: AreaRule::DEFAULT.density,
         }
     }
 
@@ -84,6 +130,9 @@ pub struct FastLevel {
     /// The cone's radius (radians; >= pi/2 when everything is near).
     pub cone: f64,
 }
+
+/// The smallest source face any level sums.
+pub const MIN_SOURCE: u32 = 16;
 
 /// Output tiles are `TILE` x `TILE` texels (a whole face when smaller): one GPU workgroup,
 /// one CPU task, one near/far split.
@@ -180,6 +229,8 @@ pub struct FastPlan {
     pub sun_ratio: f64,
     /// ... at most this many (the brightest).
     pub max_sun_texels: usize,
+    /// Level 0's area resample.
+    pub area: AreaRule,
 }
 
 impl FastPlan {
@@ -198,6 +249,8 @@ impl FastPlan {
             cone_lobes,
             far_ratio,
             sun_ratio,
+            segments,
+            density,
         } = knobs;
         let far_ratio = far_ratio.max(1).next_power_of_two();
         let top = spec.levels[0].size.max(8);
@@ -208,12 +261,17 @@ impl FastPlan {
                 let lobe = 2.0 * l.alpha.max(1e-4);
                 // A cube texel spans ~ (pi/2) / n radians.
                 let want = (std::f64::consts::FRAC_PI_2 * per_lobe / lobe).ceil() as u32;
-                let near = want.next_power_of_two().clamp(8, top);
+                // At least 16: the roughest mips' error is set by the source's texel size
+                // (0.3 % at 8, and 16 costs nothing at those output sizes).
+                let near = want.next_power_of_two().clamp(MIN_SOURCE.min(top), top);
                 let cone = cone_lobes * lobe;
                 let (cone_cos, far) = if cone >= std::f64::consts::FRAC_PI_2 {
                     (-1.0, near)
                 } else {
-                    (cone.cos(), (near / far_ratio).max(8).min(near))
+                    (
+                        cone.cos(),
+                        (near / far_ratio).max(MIN_SOURCE.min(top)).min(near),
+                    )
                 };
                 FastLevel {
                     near_size: near,
@@ -239,6 +297,10 @@ impl FastPlan {
                 f64::INFINITY
             },
             max_sun_texels: 4096,
+            area: AreaRule {
+                segments,
+                density: density.max(1),
+            },
         }
     }
 }

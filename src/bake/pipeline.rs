@@ -2,7 +2,7 @@
 //! (writing them is `io::write_bake`).
 
 use crate::backend::cpu::{reference, specular};
-use crate::bake::fast::{FastPlan, Preset};
+use crate::bake::fast::{FastKnobs, FastPlan, Preset};
 use crate::bake::lut::{LutPlan, LutVariant};
 use crate::bake::plan::{RoughnessMapping, SpecularLevel, SpecularPlan};
 use crate::io::ktx2::KtxFormat;
@@ -73,10 +73,12 @@ impl FromStr for OutputSet {
 }
 
 /// How the integrals are evaluated.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Quality {
     /// The fast path with one of its presets (`bake::fast`).
     Fast(Preset),
+    /// The fast path with explicit knobs (`iblbake bench`).
+    Custom(FastKnobs),
     /// f64 brute force over every probe texel (`backend::cpu::reference`).
     Reference,
 }
@@ -87,7 +89,18 @@ impl Quality {
     pub fn name(self) -> &'static str {
         match self {
             Quality::Fast(p) => p.name(),
+            Quality::Custom(_) => "custom",
             Quality::Reference => "reference",
+        }
+    }
+
+    /// The fast path's knobs; `None` for the reference.
+    #[must_use]
+    pub fn knobs(self) -> Option<FastKnobs> {
+        match self {
+            Quality::Fast(p) => Some(p.knobs()),
+            Quality::Custom(k) => Some(k),
+            Quality::Reference => None,
         }
     }
 }
@@ -136,13 +149,17 @@ impl BakeSettings {
     pub fn describe(&self) -> String {
         let outs: Vec<_> = self.outputs.0.iter().map(|o| o.name()).collect();
         format!(
-            "size={} min-face={} irradiance-size={} roughness-map={} format={} quality={} sanitize={} outputs={}",
+            "size={} min-face={} irradiance-size={} roughness-map={} format={} quality={}{} sanitize={} outputs={}",
             self.face_size,
             self.min_face,
             self.irradiance_size,
             self.mapping,
             self.format.name(),
             self.quality.name(),
+            match self.quality {
+                Quality::Custom(k) => format!("({k})"),
+                _ => String::new(),
+            },
             self.sanitize,
             outs.join(",")
         )
@@ -255,8 +272,11 @@ pub fn compute(
                 timed("irradiance", t);
             }
         }
-        Quality::Fast(preset) if outs.has(Output::Specular) || outs.has(Output::Irradiance) => {
-            let fast = FastPlan::new(plan, preset);
+        Quality::Fast(_) | Quality::Custom(_)
+            if outs.has(Output::Specular) || outs.has(Output::Irradiance) =>
+        {
+            let knobs = settings.quality.knobs().unwrap_or(Preset::Default.knobs());
+            let fast = FastPlan::with_knobs(plan, knobs);
             let t = Instant::now();
             let (sparse, sun) = specular::split_sun(probe, &fast);
             // One pass of sub-cell lookups gives both the output's level 0 (the whole
@@ -267,7 +287,8 @@ pub fn compute(
             } else {
                 fast.source_size
             };
-            let (level0, rest) = reference::area_resample_masked(probe, top, Some(&sparse));
+            let (level0, rest) =
+                reference::area_resample_masked(probe, top, Some(&sparse), fast.area);
             let pyramid = specular::SourcePyramid::from_cube(
                 &rest.unwrap_or_else(|| Cubemap::new(top)),
                 fast.source_size,
@@ -295,7 +316,7 @@ pub fn compute(
                 timed("irradiance", t);
             }
         }
-        Quality::Fast(_) => {}
+        Quality::Fast(_) | Quality::Custom(_) => {}
     }
     if outs.has(Output::Sh) || outs.has(Output::Manifest) {
         let t = Instant::now();

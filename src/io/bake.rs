@@ -175,3 +175,71 @@ pub fn write_bake(
     }
     Ok((files, warnings))
 }
+
+/// One whole bake of a probe file into a folder, as `iblbake bake` and `iblbake bench`
+/// run it.
+#[derive(Clone, Debug)]
+pub struct BakeRun {
+    /// The products, with `stage_seconds` from "decode" to "write".
+    pub products: BakeProducts,
+    /// The files written.
+    pub files: Vec<WrittenFile>,
+    /// Warnings (f16 overflow, clamped negatives), one line each.
+    pub warnings: Vec<String>,
+    /// sha256 of the probe file.
+    pub source_hash: String,
+    /// What preparing the probe changed.
+    pub probe_report: crate::bake::probe::ProbeReport,
+}
+
+/// Reads, validates and bakes `probe` into `output` (created if missing): decode,
+/// [`crate::bake::probe::prepare`], [`crate::bake::pipeline::compute`], [`write_bake`].
+/// The LUTs come from the cache in `lut_cache` when given.
+///
+/// # Errors
+/// Any error of the steps, naming the file concerned.
+pub fn run_bake(
+    probe: &Path,
+    output: &Path,
+    settings: &BakeSettings,
+    plan: &SpecularPlan,
+    lut_cache: Option<&Path>,
+    progress: &dyn Fn(&str),
+) -> Result<BakeRun> {
+    let t = std::time::Instant::now();
+    let mut equirect = crate::io::read_probe(probe)?;
+    let decode_s = t.elapsed().as_secs_f64();
+    let probe_report = crate::bake::probe::prepare(&mut equirect, probe, settings.sanitize)?;
+    let source_hash = sha256_file(probe)?;
+    let luts = |p: &LutPlan| {
+        crate::io::lut_cache::load_or_build(lut_cache, p, || {
+            crate::backend::cpu::brdf_lut::brdf_lut(p)
+        })
+    };
+    let mut products = crate::bake::pipeline::compute(&equirect, settings, plan, progress, &luts)?;
+    products
+        .stage_seconds
+        .insert(0, ("decode".into(), decode_s));
+    if !output.is_dir() {
+        std::fs::create_dir(output).map_err(|e| Error::io(output, e))?;
+    }
+    let t = std::time::Instant::now();
+    let (files, mut warnings) = write_bake(output, &products, settings, plan, &source_hash)?;
+    products
+        .stage_seconds
+        .push(("write".into(), t.elapsed().as_secs_f64()));
+    if probe_report.negatives_clamped > 0 {
+        warnings.push(format!(
+            "{}: {} negative channel values clamped to 0",
+            probe.display(),
+            probe_report.negatives_clamped
+        ));
+    }
+    Ok(BakeRun {
+        products,
+        files,
+        warnings,
+        source_hash,
+        probe_report,
+    })
+}

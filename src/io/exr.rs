@@ -91,3 +91,30 @@ pub fn encode_rg(
         .map_err(|e| crate::Error::encode(FORMAT, e.to_string()))?;
     Ok(out.into_inner())
 }
+
+/// Encodes a probe as an f32 RGB EXR (ZIP-compressed, lossless).
+///
+/// # Errors
+/// [`Error::Encode`] if the exr crate fails.
+pub fn encode_rgb(probe: &Equirect) -> Result<Vec<u8>> {
+    use exr::prelude::*;
+    let (w, h) = (probe.width as usize, probe.height as usize);
+    let plane = |c: usize| -> Vec<f32> { probe.texels.iter().map(|t| t[c]).collect() };
+    let channels = AnyChannels::sort(smallvec::smallvec![
+        AnyChannel::new("R", FlatSamples::F32(plane(0))),
+        AnyChannel::new("G", FlatSamples::F32(plane(1))),
+        AnyChannel::new("B", FlatSamples::F32(plane(2))),
+    ]);
+    let layer = Layer::new(
+        (w, h),
+        LayerAttributes::default(),
+        Encoding::SMALL_LOSSLESS,
+        channels,
+    );
+    let mut out = std::io::Cursor::new(Vec::new());
+    Image::from_layer(layer)
+        .write()
+        .to_buffered(&mut out)
+        .map_err(|e| crate::Error::encode(FORMAT, e.to_string()))?;
+    Ok(out.into_inner())
+}

@@ -3,10 +3,12 @@
 
 pub mod atomic;
 pub mod bake;
+pub mod bench;
 pub mod exr;
 pub mod hdr;
 pub mod ktx2;
 pub mod lut_cache;
+pub mod plot;
 pub mod png;
 
 use crate::texture::Equirect;

@@ -6,6 +6,7 @@
 
 pub mod brdf;
 pub mod direction;
+pub mod polygon;
 pub mod quadrature;
 pub mod sequence;
 pub mod sh;

@@ -14,7 +14,8 @@ pub fn equirect_texel_solid_angle(y: u32, w: u32, h: u32) -> f64 {
 
 /// Integral of the cube face's area element dA / (1 + a^2 + b^2)^(3/2) from (0, 0) to
 /// (a, b): atan(a b / sqrt(1 + a^2 + b^2)).
-fn face_area_integral(a: f64, b: f64) -> f64 {
+#[must_use]
+pub fn face_area_integral(a: f64, b: f64) -> f64 {
     (a * b).atan2((1.0 + a * a + b * b).sqrt())
 }
 

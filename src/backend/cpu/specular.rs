@@ -12,7 +12,7 @@
 )]
 
 use crate::backend::cpu::reference::area_resample_masked;
-use crate::bake::fast::{source_index, tiles_per_side, FastLevel, FastPlan, TILE};
+use crate::bake::fast::{source_index, tiles_per_side, AreaRule, FastLevel, FastPlan, TILE};
 use crate::bake::plan::SpecularLevel;
 use crate::math::direction::{cube_texel_direction, equirect_texel_direction, CubeFace};
 use crate::math::solid_angle::{cube_texel_solid_angle, equirect_texel_solid_angle};
@@ -99,7 +99,7 @@ impl SourcePyramid {
     /// every level is the box filter of the probe over its own texels), down to 8.
     #[must_use]
     pub fn new(probe: &Equirect, sparse: &[bool], size: u32) -> Self {
-        let (_, rest) = area_resample_masked(probe, size, Some(sparse));
+        let (_, rest) = area_resample_masked(probe, size, Some(sparse), AreaRule::DEFAULT);
         Self::from_cube(&rest.unwrap_or_else(|| Cubemap::new(size)), size)
     }
 

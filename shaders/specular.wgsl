@@ -1,0 +1,96 @@
+// The fast specular prefilter and the irradiance sum (src/backend/cpu/specular.rs):
+// per output texel r, sum over source texels l of K(r, l) * (radiance * dw) and
+// K(r, l) * dw, with K = max(mu, 0) / (a2 + c q)^2, q = 1 - mu = |r - l|^2 / 2.
+// GGX: a2 = alpha^2, c = (1 - a2) / 2 (the NDF up to a constant that cancels);
+// irradiance: a2 = 1, c = 0 (the clamped cosine). The far source is summed over the
+// tile's far runs, the near source over the children of its near runs, and the
+// sparse bright set adds to the numerator only. One workgroup per output tile.
+
+// Keep in sync: backend::gpu::specular::Params (#[repr(C)], 32 bytes).
+struct Params {
+    a2: f32,
+    c: f32,
+    size: u32,
+    tiles_per_side: u32,
+    children: u32,
+    sun_count: u32,
+    pad0: u32,
+    pad1: u32,
+}
+
+// Keep in sync: backend::gpu::specular::GpuTexel (#[repr(C)], 32 bytes).
+struct Texel {
+    // Unit direction and solid angle (sr).
+    dir_omega: vec4<f32>,
+    // Radiance x solid angle, RGB; w unused.
+    weighted: vec4<f32>,
+}
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var<storage, read> far_src: array<Texel>;
+@group(0) @binding(2) var<storage, read> near_src: array<Texel>;
+@group(0) @binding(3) var<storage, read> sun: array<Texel>;
+// Per tile: [far_start, far_end, near_start, near_end) into runs.
+@group(0) @binding(4) var<storage, read> tile_runs: array<vec4<u32>>;
+// Runs of far-level indices [start, end).
+@group(0) @binding(5) var<storage, read> runs: array<vec2<u32>>;
+@group(0) @binding(6) var<storage, read_write> out_texels: array<vec4<f32>>;
+
+struct Acc {
+    num: vec3<f32>,
+    den: f32,
+}
+
+fn kernel_weight(r: vec3<f32>, l: vec3<f32>) -> f32 {
+    let d = r - l;
+    let q = 0.5 * dot(d, d);
+    let t = params.a2 + params.c * q;
+    return max(1.0 - q, 0.0) / (t * t);
+}
+
+fn add_texel(acc: ptr<function, Acc>, r: vec3<f32>, t: Texel) {
+    let k = kernel_weight(r, t.dir_omega.xyz);
+    (*acc).den += k * t.dir_omega.w;
+    (*acc).num += k * t.weighted.xyz;
+}
+
+@compute @workgroup_size(8, 8, 1)
+fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
+    let n = params.size;
+    let t = min(TILE, n);
+    if (lid.x >= t || lid.y >= t) {
+        return;
+    }
+    let per_face = params.tiles_per_side * params.tiles_per_side;
+    let tile = wg.x;
+    let face = tile / per_face;
+    let ti = tile % params.tiles_per_side;
+    let tj = (tile / params.tiles_per_side) % params.tiles_per_side;
+    let i = ti * t + lid.x;
+    let j = tj * t + lid.y;
+    let r = texel_direction(face, i, j, n);
+    var acc = Acc(vec3<f32>(0.0), 0.0);
+    let tr = tile_runs[tile];
+    for (var k = tr.x; k < tr.y; k++) {
+        let run = runs[k];
+        for (var s = run.x; s < run.y; s++) {
+            add_texel(&acc, r, far_src[s]);
+        }
+    }
+    let ch = params.children;
+    for (var k = tr.z; k < tr.w; k++) {
+        let run = runs[k];
+        for (var s = run.x * ch; s < run.y * ch; s++) {
+            add_texel(&acc, r, near_src[s]);
+        }
+    }
+    var extra = Acc(vec3<f32>(0.0), 0.0);
+    for (var s = 0u; s < params.sun_count; s++) {
+        add_texel(&extra, r, sun[s]);
+    }
+    var value = vec3<f32>(0.0);
+    if (acc.den > 0.0) {
+        value = (acc.num + extra.num) / acc.den;
+    }
+    out_texels[(face * n + j) * n + i] = vec4<f32>(value, 1.0);
+}

@@ -1,0 +1,157 @@
+//! The bench's error-against-time plot, as PNG and SVG, with a bundled font
+//! (`fonts/DejaVuSans.ttf`, its licence beside it), so no system font is needed.
+
+use crate::{Error, Result};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// One point of the plot.
+#[derive(Clone, Debug)]
+pub struct PlotPoint {
+    /// Name shown beside presets.
+    pub label: String,
+    /// Seconds.
+    pub time: f64,
+    /// Fraction.
+    pub error: f64,
+    /// On the Pareto front.
+    pub on_front: bool,
+    /// A preset (labelled, red).
+    pub preset: bool,
+}
+
+const FONT: &[u8] = include_bytes!("fonts/DejaVuSans.ttf");
+const SIZE: (u32, u32) = (960, 640);
+
+fn register() -> Result<()> {
+    static ONCE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let ok = *ONCE.get_or_init(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        Err(Error::encode("plot", "the bundled font does not load"))
+    }
+}
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    points: &[PlotPoint],
+    title: &str,
+) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    root.fill(&WHITE)?;
+    let finite: Vec<&PlotPoint> = points
+        .iter()
+        .filter(|p| p.time.is_finite() && p.time > 0.0 && p.error.is_finite() && p.error > 0.0)
+        .collect();
+    let (mut t0, mut t1, mut e0, mut e1) = (0.3f64, 1.0f64, 0.005f64, 0.02f64);
+    for p in &finite {
+        t0 = t0.min(p.time * 0.8);
+        t1 = t1.max(p.time * 1.25);
+        e0 = e0.min(100.0 * p.error * 0.7);
+        e1 = e1.max(100.0 * p.error * 1.4);
+    }
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 22))
+        .margin(16)
+        .x_label_area_size(48)
+        .y_label_area_size(72)
+        .build_cartesian_2d((t0..t1).log_scale(), (e0..e1).log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc("median wall time of the whole bake (s)")
+        .y_desc("worst specular rel-RMSE over mips (%)")
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 17))
+        .draw()?;
+    let grey = RGBColor(150, 150, 150);
+    let blue = RGBColor(30, 90, 200);
+    let red = RGBColor(210, 40, 40);
+    let green = RGBColor(40, 150, 60);
+    chart
+        .draw_series(LineSeries::new(
+            [(0.5, e0), (0.5, e1)],
+            green.stroke_width(1),
+        ))?
+        .label("targets: 0.5 s, 1 %")
+        .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], green));
+    chart.draw_series(LineSeries::new(
+        [(t0, 1.0), (t1, 1.0)],
+        green.stroke_width(1),
+    ))?;
+    chart
+        .draw_series(
+            finite
+                .iter()
+                .map(|p| Circle::new((p.time, 100.0 * p.error), 4, grey.filled())),
+        )?
+        .label("sweep point")
+        .legend(move |(x, y)| Circle::new((x + 10, y), 4, grey.filled()));
+    let mut front: Vec<&&PlotPoint> = finite.iter().filter(|p| p.on_front).collect();
+    front.sort_by(|a, b| a.time.total_cmp(&b.time));
+    chart
+        .draw_series(LineSeries::new(
+            front.iter().map(|p| (p.time, 100.0 * p.error)),
+            blue.stroke_width(2),
+        ))?
+        .label("Pareto front")
+        .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], blue.stroke_width(2)));
+    chart.draw_series(
+        front
+            .iter()
+            .map(|p| Circle::new((p.time, 100.0 * p.error), 5, blue.filled())),
+    )?;
+    chart
+        .draw_series(finite.iter().filter(|p| p.preset).map(|p| {
+            EmptyElement::at((p.time, 100.0 * p.error))
+                + Circle::new((0, 0), 7, red.filled())
+                + Text::new(
+                    p.label.clone(),
+                    (10, -18),
+                    ("sans-serif", 17).into_font().color(&red),
+                )
+        }))?
+        .label("preset")
+        .legend(move |(x, y)| Circle::new((x + 10, y), 6, red.filled()));
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 15))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()?;
+    root.present()
+}
+
+/// Renders the plot as (PNG bytes, SVG text).
+///
+/// # Errors
+/// [`Error::Encode`] if drawing or encoding fails.
+pub fn render(points: &[PlotPoint], title: &str) -> Result<(Vec<u8>, String)> {
+    register()?;
+    let (w, h) = SIZE;
+    let mut rgb = vec![0u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        draw(&root, points, title).map_err(|e| Error::encode("plot", e.to_string()))?;
+    }
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+        draw(&root, points, title).map_err(|e| Error::encode("plot", e.to_string()))?;
+    }
+    let mut png_bytes = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut png_bytes, w, h);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc
+            .write_header()
+            .map_err(|e| Error::encode("PNG", e.to_string()))?;
+        writer
+            .write_image_data(&rgb)
+            .map_err(|e| Error::encode("PNG", e.to_string()))?;
+    }
+    Ok((png_bytes, svg))
+}
