@@ -19,7 +19,7 @@ use crate::texture::Equirect;
 pub const GRID: u32 = 24;
 
 /// Bump when the reference's definition changes (invalidates cached references).
-pub const REFERENCE_VERSION: u32 = 1;
+pub const REFERENCE_VERSION: u32 = 2;
 
 /// One point of the sweep.
 #[derive(Clone, Debug, PartialEq)]
