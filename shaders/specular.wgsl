@@ -14,8 +14,10 @@ struct Params {
     tiles_per_side: u32,
     children: u32,
     sun_count: u32,
-    pad0: u32,
-    pad1: u32,
+    // The face this dispatch computes (one dispatch per face keeps each output binding
+    // at size^2 texels, within lavapipe's 128 MiB per binding up to 2048 faces).
+    face: u32,
+    pad: u32,
 }
 
 // Keep in sync: backend::gpu::specular::GpuTexel (#[repr(C)], 32 bytes).
@@ -30,10 +32,12 @@ struct Texel {
 @group(0) @binding(1) var<storage, read> far_src: array<Texel>;
 @group(0) @binding(2) var<storage, read> near_src: array<Texel>;
 @group(0) @binding(3) var<storage, read> sun: array<Texel>;
-// Per tile: [far_start, far_end, near_start, near_end) into runs.
+// Per tile (face, row, column order): [far_start, far_end) and [near_start, near_end)
+// into runs.
 @group(0) @binding(4) var<storage, read> tile_runs: array<vec4<u32>>;
 // Runs of far-level indices [start, end).
 @group(0) @binding(5) var<storage, read> runs: array<vec2<u32>>;
+// The face's texels, row-major.
 @group(0) @binding(6) var<storage, read_write> out_texels: array<vec4<f32>>;
 
 struct Acc {
@@ -61,11 +65,10 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) lid:
     if (lid.x >= t || lid.y >= t) {
         return;
     }
-    let per_face = params.tiles_per_side * params.tiles_per_side;
-    let tile = wg.x;
-    let face = tile / per_face;
-    let ti = tile % params.tiles_per_side;
-    let tj = (tile / params.tiles_per_side) % params.tiles_per_side;
+    let face = params.face;
+    let ti = wg.x;
+    let tj = wg.y;
+    let tile = (face * params.tiles_per_side + tj) * params.tiles_per_side + ti;
     let i = ti * t + lid.x;
     let j = tj * t + lid.y;
     let r = texel_direction(face, i, j, n);
@@ -92,5 +95,5 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) lid:
     if (acc.den > 0.0) {
         value = (acc.num + extra.num) / acc.den;
     }
-    out_texels[(face * n + j) * n + i] = vec4<f32>(value, 1.0);
+    out_texels[j * n + i] = vec4<f32>(value, 1.0);
 }

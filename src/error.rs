@@ -36,6 +36,12 @@ pub enum Error {
         /// Why.
         reason: String,
     },
+    /// The GPU backend could not be used (no adapter, a lost device, a limit).
+    #[error("GPU backend: {reason}")]
+    Gpu {
+        /// What was tried and what failed.
+        reason: String,
+    },
     /// A parameter is out of its range or names nothing known.
     #[error("invalid {name} {value:?}: {reason}")]
     InvalidParameter {

@@ -5,6 +5,7 @@ mod util;
 mod bake;
 mod cli;
 mod formats;
+mod gpu;
 mod lut;
 mod probes;
 mod stress;

@@ -59,6 +59,10 @@ pub enum Command {
         /// Print a JSON summary (files, sizes, stage times, warnings) on stdout.
         #[arg(long)]
         json: bool,
+        /// Where to compute: auto (a Vulkan/Metal/DX12 adapter if one opens, else the CPU,
+        /// saying so in one line), cpu, or gpu (an error without an adapter).
+        #[arg(long, default_value = "auto")]
+        backend: String,
         /// Build the LUTs instead of reusing them from the cache (IBLBAKE_CACHE_DIR, else
         /// $XDG_CACHE_HOME/iblbake, else ~/.cache/iblbake). Outputs are identical either way.
         #[arg(long)]

@@ -12,6 +12,12 @@ use std::io::Write;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    // Mesa's Vulkan drivers print "XDG_RUNTIME_DIR is invalid" while probing for a
+    // Wayland display we never use; a build log should not see that. Set before any
+    // thread exists.
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+    }
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -51,6 +57,7 @@ fn run(cli: Cli) -> Result<()> {
             quality,
             sanitize,
             json,
+            backend,
             no_lut_cache,
         } => {
             use iblbake::bake::pipeline::{BakeSettings, OutputSet, Quality};
@@ -63,7 +70,8 @@ fn run(cli: Cli) -> Result<()> {
                     "invalid --irradiance-size {irradiance_size}: must be 1..={MAX_SIZE}"
                 );
             }
-            let settings = BakeSettings {
+            let choice: iblbake::backend::BackendChoice = backend.parse()?;
+            let mut settings = BakeSettings {
                 face_size: size,
                 min_face,
                 irradiance_size,
@@ -77,8 +85,13 @@ fn run(cli: Cli) -> Result<()> {
                 outputs: outputs.parse::<OutputSet>()?,
                 quality: quality.parse::<Quality>()?,
                 sanitize,
+                backend: "cpu".into(),
             };
             check_output_folder(&output)?;
+            let gpu = open_backend(choice, settings.quality)?;
+            if let Some(ctx) = &gpu {
+                settings.backend = format!("gpu: {}", ctx.adapter);
+            }
             // Progress on stderr only when it is a terminal: a build system sees nothing.
             let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
             let done = std::cell::Cell::new(0usize);
@@ -105,6 +118,7 @@ fn run(cli: Cli) -> Result<()> {
                 &plan,
                 cache.as_deref(),
                 &progress,
+                gpu.as_ref(),
             );
             if tty {
                 eprintln!();
@@ -124,6 +138,10 @@ fn run(cli: Cli) -> Result<()> {
                     "probe": probe.display().to_string(),
                     "source_sha256": hash,
                     "settings": settings.describe(),
+                    "backend": gpu.as_ref().map_or_else(
+                        || serde_json::json!({"kind": "cpu"}),
+                        |c| serde_json::json!({"kind": "gpu", "adapter": c.adapter}),
+                    ),
                     "files": files,
                     "stage_seconds": products.stage_seconds,
                     "probe_report": probe_report,
@@ -164,6 +182,43 @@ fn run(cli: Cli) -> Result<()> {
                 .with_context(|| format!("writing the {variant} LUT"))?;
             Ok(())
         }
+    }
+}
+
+/// Opens the GPU for `--backend`: `auto` falls back to the CPU with one info line,
+/// `gpu` fails. The reference quality always runs on the CPU (f64).
+fn open_backend(
+    choice: iblbake::backend::BackendChoice,
+    quality: iblbake::bake::pipeline::Quality,
+) -> Result<Option<iblbake::backend::gpu::GpuContext>> {
+    use iblbake::backend::BackendChoice;
+    if choice == BackendChoice::Cpu {
+        return Ok(None);
+    }
+    if quality == iblbake::bake::pipeline::Quality::Reference {
+        if choice == BackendChoice::Gpu {
+            anyhow::bail!(
+                "--quality reference runs on the CPU only (f64); use --backend cpu or auto"
+            );
+        }
+        return Ok(None);
+    }
+    match iblbake::backend::gpu::GpuContext::open() {
+        // A software rasteriser (lavapipe, WARP) is slower than the CPU backend itself:
+        // `auto` takes only real GPUs; `gpu` takes whatever opens.
+        Ok(ctx) if choice == BackendChoice::Auto && ctx.adapter.device_type == "Cpu" => {
+            eprintln!(
+                "iblbake: info: baking on the CPU: the only GPU adapter, {}, is a software rasteriser (use --backend gpu to force it)",
+                ctx.adapter.name
+            );
+            Ok(None)
+        }
+        Ok(ctx) => Ok(Some(ctx)),
+        Err(e) if choice == BackendChoice::Auto => {
+            eprintln!("iblbake: info: baking on the CPU: {e}");
+            Ok(None)
+        }
+        Err(e) => Err(e.into()),
     }
 }
 
@@ -245,7 +300,10 @@ fn bench(
         commit,
         machine: format!("{machine_id} ({cpu}, {cores} threads, release build)"),
     };
-    let report = iblbake::io::bench::run(&cfg, &|line| eprintln!("bench: {line}"))?;
+    // The GPU backend is benched too when an adapter opens (a software one included:
+    // its figures say what it is).
+    let gpu = iblbake::backend::gpu::GpuContext::open().ok();
+    let report = iblbake::io::bench::run(&cfg, gpu.as_ref(), &|line| eprintln!("bench: {line}"))?;
     iblbake::io::bench::write_report(&cfg, &report)?;
     eprintln!("bench: wrote {}", cfg.out.display());
     Ok(())

@@ -64,6 +64,9 @@ pub struct FastKnobs {
     /// Texels brighter than this many times the mean luminance are summed exactly
     /// (the analogue of filtered importance sampling's firefly control; 0 turns it off).
     pub sun_ratio: f64,
+    /// The near source is at least this fraction of the mip's own face size (0: no
+    /// floor); the rougher mips' error is set by their source's texel size.
+    pub min_near_ratio: f64,
     /// Level 0's area resample: chords per texel edge of the footprint polygon.
     pub segments: u32,
     /// Level 0's area resample near the poles: sub-cells per probe texel width.
@@ -74,11 +77,12 @@ impl std::fmt::Display for FastKnobs {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "per-lobe={} cone={} far-ratio={} sun-ratio={} segments={} density={}",
+            "per-lobe={} cone={} far-ratio={} sun-ratio={} min-near={} segments={} density={}",
             self.per_lobe,
             self.cone_lobes,
             self.far_ratio,
             self.sun_ratio,
+            self.min_near_ratio,
             self.segments,
             self.density
         )
@@ -92,17 +96,20 @@ impl Preset {
     /// The preset's knobs.
     #[must_use]
     pub fn knobs(self) -> FastKnobs {
-        let (per_lobe, cone_lobes, far_ratio) = match self {
-            Preset::Draft => (2.0, 3.0, 4),
-            Preset::Default => (4.0, 4.0, 4),
-            Preset::High => (8.0, 6.0, 2),
+        // Chosen from the measured front (docs/bench/, README): draft is its fast end,
+        // default its knee, high its accurate end.
+        let (per_lobe, cone_lobes, far_ratio, min_near_ratio, segments) = match self {
+            Preset::Draft => (2.0, 2.0, 8, 0.0, 1),
+            Preset::Default => (4.0, 3.0, 4, 0.5, 2),
+            Preset::High => (6.0, 6.0, 2, 1.0, 4),
         };
         FastKnobs {
             per_lobe,
             cone_lobes,
             far_ratio,
             sun_ratio: 32.0,
-            segments: AreaRule::DEFAULT.segments,
+            min_near_ratio,
+            segments,
             density: AreaRule::DEFAULT.density,
         }
     }
@@ -249,6 +256,7 @@ impl FastPlan {
             cone_lobes,
             far_ratio,
             sun_ratio,
+            min_near_ratio,
             segments,
             density,
         } = knobs;
@@ -263,7 +271,11 @@ impl FastPlan {
                 let want = (std::f64::consts::FRAC_PI_2 * per_lobe / lobe).ceil() as u32;
                 // At least 16: the roughest mips' error is set by the source's texel size
                 // (0.3 % at 8, and 16 costs nothing at those output sizes).
-                let near = want.next_power_of_two().clamp(MIN_SOURCE.min(top), top);
+                let floor = (min_near_ratio * f64::from(l.size)).ceil() as u32;
+                let near = want
+                    .max(floor)
+                    .next_power_of_two()
+                    .clamp(MIN_SOURCE.min(top), top);
                 let cone = cone_lobes * lobe;
                 let (cone_cos, far) = if cone >= std::f64::consts::FRAC_PI_2 {
                     (-1.0, near)

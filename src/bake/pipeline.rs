@@ -2,6 +2,8 @@
 //! (writing them is `io::write_bake`).
 
 use crate::backend::cpu::{reference, specular};
+use crate::backend::gpu::specular as gpu_specular;
+use crate::backend::gpu::GpuContext;
 use crate::bake::fast::{FastKnobs, FastPlan, Preset};
 use crate::bake::lut::{LutPlan, LutVariant};
 use crate::bake::plan::{RoughnessMapping, SpecularLevel, SpecularPlan};
@@ -141,6 +143,8 @@ pub struct BakeSettings {
     pub quality: Quality,
     /// Replace NaN / Inf instead of failing.
     pub sanitize: bool,
+    /// The backend that computes it, for the metadata ("cpu", or "gpu: " and the adapter).
+    pub backend: String,
 }
 
 impl BakeSettings {
@@ -230,6 +234,7 @@ pub fn compute(
     plan: &SpecularPlan,
     progress: &dyn Fn(&str),
     lut_source: &dyn Fn(&LutPlan) -> BrdfLut,
+    gpu: Option<&GpuContext>,
 ) -> Result<BakeProducts> {
     let outs = &settings.outputs;
     let mut p = BakeProducts::default();
@@ -240,31 +245,31 @@ pub fn compute(
     };
     // Level 0 is the area resample of the full probe for every quality; the stages that
     // differ by quality are the levels >= 1 and the irradiance.
-    let specular_chain =
-        |timed: &mut dyn FnMut(&str, Instant),
-         level0: Option<Cubemap>,
-         level_fn: &dyn Fn(usize, &SpecularLevel) -> Cubemap| {
+    let specular_chain = |timed: &mut dyn FnMut(&str, Instant),
+                          level0: Option<Cubemap>,
+                          level_fn: &dyn Fn(usize, &SpecularLevel) -> Result<Cubemap>|
+     -> Result<Vec<Cubemap>> {
+        let t = Instant::now();
+        let mut cubes =
+            vec![level0.unwrap_or_else(|| reference::area_resample(probe, settings.face_size))];
+        timed("specular level 0 (area resample)", t);
+        for (m, level) in plan.levels.iter().enumerate().skip(1) {
             let t = Instant::now();
-            let mut cubes =
-                vec![level0.unwrap_or_else(|| reference::area_resample(probe, settings.face_size))];
-            timed("specular level 0 (area resample)", t);
-            for (m, level) in plan.levels.iter().enumerate().skip(1) {
-                let t = Instant::now();
-                cubes.push(level_fn(m, level));
-                timed(
-                    &format!("specular level {m} (r = {:.3})", level.perceptual_roughness),
-                    t,
-                );
-            }
-            cubes
-        };
+            cubes.push(level_fn(m, level)?);
+            timed(
+                &format!("specular level {m} (r = {:.3})", level.perceptual_roughness),
+                t,
+            );
+        }
+        Ok(cubes)
+    };
     match settings.quality {
         Quality::Reference => {
             check_reference_budget(probe, settings, plan)?;
             if outs.has(Output::Specular) {
                 p.specular = specular_chain(&mut timed, None, &|_, level| {
-                    reference::specular(probe, level)
-                });
+                    Ok(reference::specular(probe, level))
+                })?;
             }
             if outs.has(Output::Irradiance) {
                 let t = Instant::now();
@@ -300,19 +305,38 @@ pub fn compute(
                 ),
                 t,
             );
+            // The GPU's resident copy of the sources, uploaded once for every mip.
+            let resident = match gpu {
+                Some(ctx) => {
+                    let t = Instant::now();
+                    let r = gpu_specular::GpuSources::new(ctx, &pyramid, &sun)?;
+                    timed("gpu upload", t);
+                    Some((ctx, r))
+                }
+                None => None,
+            };
             if outs.has(Output::Specular) {
-                p.specular = specular_chain(&mut timed, Some(level0), &|m, level| {
-                    specular::prefilter_level(&pyramid, &sun, level, &fast.levels[m])
-                });
+                p.specular =
+                    specular_chain(&mut timed, Some(level0), &|m, level| match &resident {
+                        Some((ctx, r)) => {
+                            gpu_specular::prefilter_level(ctx, r, &pyramid, level, &fast.levels[m])
+                        }
+                        None => Ok(specular::prefilter_level(
+                            &pyramid,
+                            &sun,
+                            level,
+                            &fast.levels[m],
+                        )),
+                    })?;
             }
             if outs.has(Output::Irradiance) {
                 let t = Instant::now();
-                p.irradiance = Some(specular::irradiance(
-                    &pyramid,
-                    &sun,
-                    settings.irradiance_size,
-                    &fast,
-                ));
+                p.irradiance = Some(match &resident {
+                    Some((ctx, r)) => {
+                        gpu_specular::irradiance(ctx, r, &pyramid, settings.irradiance_size, &fast)?
+                    }
+                    None => specular::irradiance(&pyramid, &sun, settings.irradiance_size, &fast),
+                });
                 timed("irradiance", t);
             }
         }

@@ -57,10 +57,11 @@ pub fn sweep(quick: bool) -> Vec<SweepPoint> {
             });
         }
     };
-    for v in [1.0, 2.0, 3.0, 6.0, 8.0] {
+    // One knob at a time around the default.
+    for v in [2.0, 3.0, 6.0, 8.0] {
         add(format!("per-lobe={v}"), FastKnobs { per_lobe: v, ..d });
     }
-    for v in [2.0, 3.0, 6.0] {
+    for v in [2.0, 4.0, 6.0] {
         add(format!("cone={v}"), FastKnobs { cone_lobes: v, ..d });
     }
     for v in [2, 8] {
@@ -69,16 +70,24 @@ pub fn sweep(quick: bool) -> Vec<SweepPoint> {
     for v in [0.0, 8.0, 128.0] {
         add(format!("sun-ratio={v}"), FastKnobs { sun_ratio: v, ..d });
     }
+    for v in [0.0, 1.0] {
+        add(
+            format!("min-near={v}"),
+            FastKnobs {
+                min_near_ratio: v,
+                ..d
+            },
+        );
+    }
     for v in [1, 4] {
         add(format!("segments={v}"), FastKnobs { segments: v, ..d });
     }
-    add("density=2".into(), FastKnobs { density: 2, ..d });
-    for (name, per_lobe, cone_lobes, far_ratio, segments) in [
-        ("lean", 2.0, 2.0, 8, 1),
-        ("lean-2", 2.0, 3.0, 4, 1),
-        ("mid", 3.0, 3.0, 4, 2),
-        ("mid-2", 3.0, 4.0, 4, 2),
-        ("rich", 6.0, 6.0, 2, 4),
+    // Combinations towards both ends of the front.
+    for (name, per_lobe, cone_lobes, far_ratio, min_near_ratio, segments) in [
+        ("lean", 2.0, 2.0, 8, 0.5, 1),
+        ("lean-2", 3.0, 2.0, 8, 0.5, 2),
+        ("mid", 3.0, 3.0, 4, 0.5, 2),
+        ("rich", 8.0, 6.0, 2, 1.0, 4),
     ] {
         add(
             name.into(),
@@ -86,6 +95,7 @@ pub fn sweep(quick: bool) -> Vec<SweepPoint> {
                 per_lobe,
                 cone_lobes,
                 far_ratio,
+                min_near_ratio,
                 segments,
                 ..d
             },

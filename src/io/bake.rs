@@ -53,6 +53,7 @@ fn cube_metadata(
         ("iblbake.quantity".to_string(), quantity.to_string()),
         ("iblbake.source.sha256".to_string(), source_hash.to_string()),
         ("iblbake.settings".to_string(), settings.describe()),
+        ("iblbake.backend".to_string(), settings.backend.clone()),
         (
             "iblbake.axes".to_string(),
             "glTF: right-handed, +Y up; faces +X, -X, +Y, -Y, +Z, -Z (docs/conventions.md)"
@@ -205,6 +206,7 @@ pub fn run_bake(
     plan: &SpecularPlan,
     lut_cache: Option<&Path>,
     progress: &dyn Fn(&str),
+    gpu: Option<&crate::backend::gpu::GpuContext>,
 ) -> Result<BakeRun> {
     let t = std::time::Instant::now();
     let mut equirect = crate::io::read_probe(probe)?;
@@ -216,7 +218,8 @@ pub fn run_bake(
             crate::backend::cpu::brdf_lut::brdf_lut(p)
         })
     };
-    let mut products = crate::bake::pipeline::compute(&equirect, settings, plan, progress, &luts)?;
+    let mut products =
+        crate::bake::pipeline::compute(&equirect, settings, plan, progress, &luts, gpu)?;
     products
         .stage_seconds
         .insert(0, ("decode".into(), decode_s));

@@ -115,6 +115,7 @@ fn default_settings(face: u32, quality: Quality) -> BakeSettings {
         outputs: OutputSet(Output::ALL.into_iter().collect()),
         quality,
         sanitize: false,
+        backend: "cpu".into(),
     }
 }
 
@@ -290,7 +291,11 @@ pub fn cases(cfg: &BenchConfig) -> Result<Vec<Case>> {
 ///
 /// # Errors
 /// Any bake's error, or the report's folder not being writable.
-pub fn run(cfg: &BenchConfig, log: &dyn Fn(&str)) -> Result<BenchReport> {
+pub fn run(
+    cfg: &BenchConfig,
+    gpu: Option<&crate::backend::gpu::GpuContext>,
+    log: &dyn Fn(&str),
+) -> Result<BenchReport> {
     std::fs::create_dir_all(&cfg.cache_dir).map_err(|e| Error::io(&cfg.cache_dir, e))?;
     let scratch = cfg.cache_dir.join("bench-out");
     let lut_dir = cfg.cache_dir.join("luts");
@@ -322,12 +327,23 @@ pub fn run(cfg: &BenchConfig, log: &dyn Fn(&str)) -> Result<BenchReport> {
         } else {
             vec![&default_point]
         };
-        for point in pts {
+        // The GPU (when one opened) runs the default preset on the 2048x1024 cases.
+        let mut jobs: Vec<(&SweepPoint, Option<&crate::backend::gpu::GpuContext>)> =
+            pts.iter().map(|p| (*p, None)).collect();
+        if let Some(ctx) = gpu {
+            if case.role == CaseRole::Sweep && case.width == TARGET_WIDTH {
+                jobs.push((&default_point, Some(ctx)));
+            }
+        }
+        for (point, on_gpu) in jobs {
             let quality = match point.preset {
                 Some(p) => Quality::Fast(p),
                 None => Quality::Custom(point.knobs),
             };
-            let settings = default_settings(case.face, quality);
+            let mut settings = default_settings(case.face, quality);
+            if let Some(ctx) = on_gpu {
+                settings.backend = format!("gpu: {}", ctx.adapter);
+            }
             let plan = SpecularPlan::new(case.face, settings.min_face, settings.mapping)?;
             let mut stage_runs = Vec::new();
             let mut totals = Vec::new();
@@ -341,6 +357,7 @@ pub fn run(cfg: &BenchConfig, log: &dyn Fn(&str)) -> Result<BenchReport> {
                     &plan,
                     Some(&lut_dir),
                     &|_| {},
+                    on_gpu,
                 )?;
                 let wall = t.elapsed().as_secs_f64();
                 if k == 0 {
@@ -352,7 +369,8 @@ pub fn run(cfg: &BenchConfig, log: &dyn Fn(&str)) -> Result<BenchReport> {
             }
             let row = Row {
                 case: case.clone(),
-                backend: "cpu".into(),
+                backend: on_gpu
+                    .map_or_else(|| "cpu".into(), |c| format!("gpu ({})", c.adapter.name)),
                 point: point.clone(),
                 stages: medians(&stage_runs),
                 total: bench::median(&totals),
@@ -360,10 +378,11 @@ pub fn run(cfg: &BenchConfig, log: &dyn Fn(&str)) -> Result<BenchReport> {
                 errors,
             };
             log(&format!(
-                "{} face {} {}: {:.3} s, worst specular rel-RMSE {:.3} %",
+                "{} face {} {} on {}: {:.3} s, worst specular rel-RMSE {:.3} %",
                 case.name,
                 case.face,
                 point.name,
+                row.backend,
                 row.total,
                 100.0 * row.errors.as_ref().map_or(f64::NAN, Errors::worst_specular)
             ));
@@ -451,8 +470,8 @@ fn process_row(
 
 fn knob_cols(k: &FastKnobs) -> String {
     format!(
-        "{},{},{},{},{},{}",
-        k.per_lobe, k.cone_lobes, k.far_ratio, k.sun_ratio, k.segments, k.density
+        "{},{},{},{},{},{},{}",
+        k.per_lobe, k.cone_lobes, k.far_ratio, k.sun_ratio, k.min_near_ratio, k.segments, k.density
     )
 }
 
@@ -476,7 +495,7 @@ const STAGE_COLS: [&str; 12] = [
 #[must_use]
 pub fn csv(report: &BenchReport) -> String {
     let mut s = String::from(
-        "case,width,height,face,backend,point,preset,per_lobe,cone_lobes,far_ratio,sun_ratio,segments,density,runs,total_s",
+        "case,width,height,face,backend,point,preset,per_lobe,cone_lobes,far_ratio,sun_ratio,min_near_ratio,segments,density,runs,total_s",
     );
     for c in STAGE_COLS {
         let _ = write!(s, ",{c}_s");
@@ -740,6 +759,42 @@ pub fn summary(cfg: &BenchConfig, report: &BenchReport) -> String {
                 );
             }
             s.push('\n');
+        }
+    }
+    let gpus: Vec<&Row> = report
+        .rows
+        .iter()
+        .filter(|r| r.backend.starts_with("gpu"))
+        .collect();
+    if !gpus.is_empty() {
+        let _ = writeln!(s, "\n## Backends side by side, default preset\n");
+        let _ = writeln!(s, "Level 0, the source pyramid, SH9 and the LUTs run on the CPU for both; the GPU computes the specular mips >= 1 and the irradiance.\n");
+        let _ = writeln!(s, "| case | backend | total | level0+pyramid | mip1 | mip2 | mip3 | mip4 | irradiance | worst specular rel-RMSE |");
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+        for g in gpus {
+            let cpu = report.rows.iter().find(|r| {
+                r.backend == "cpu"
+                    && r.case.name == g.case.name
+                    && r.case.face == g.case.face
+                    && r.point.name == g.point.name
+            });
+            for r in cpu.into_iter().chain([g]) {
+                let st = |k: &str| r.stages.get(k).map_or("-".into(), |v| format!("{v:.3}"));
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {:.3} s | {} | {} | {} | {} | {} | {} | {} |",
+                    r.case.name,
+                    r.backend,
+                    r.total,
+                    st("level0+pyramid"),
+                    st("mip1"),
+                    st("mip2"),
+                    st("mip3"),
+                    st("mip4"),
+                    st("irradiance"),
+                    pct(r.errors.as_ref().map_or(f64::NAN, Errors::worst_specular))
+                );
+            }
         }
     }
     let procs: Vec<&Row> = report

@@ -45,7 +45,7 @@ fn draw<DB: DrawingBackend>(
         .iter()
         .filter(|p| p.time.is_finite() && p.time > 0.0 && p.error.is_finite() && p.error > 0.0)
         .collect();
-    let (mut t0, mut t1, mut e0, mut e1) = (0.3f64, 1.0f64, 0.005f64, 0.02f64);
+    let (mut t0, mut t1, mut e0, mut e1) = (0.3f64, 1.0f64, 0.01f64, 1.5f64);
     for p in &finite {
         t0 = t0.min(p.time * 0.8);
         t1 = t1.max(p.time * 1.25);

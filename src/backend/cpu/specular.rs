@@ -121,6 +121,12 @@ impl SourcePyramid {
         SourcePyramid { levels }
     }
 
+    /// Every level, largest first.
+    #[must_use]
+    pub fn levels(&self) -> &[SourceSet] {
+        &self.levels
+    }
+
     /// The level of face size `size`.
     #[must_use]
     pub fn level(&self, size: u32) -> &SourceSet {

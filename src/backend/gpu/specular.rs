@@ -1,0 +1,395 @@
+//! The fast specular prefilter and irradiance on the GPU (`shaders/specular.wgsl`; the
+//! CPU twin is `backend::cpu::specular`). The source pyramid and the sparse set are
+//! uploaded once and stay resident while every mip and the irradiance are computed;
+//! only the finished faces are read back.
+
+use crate::backend::cpu::specular::{SourcePyramid, SourceSet};
+use crate::backend::gpu::GpuContext;
+use crate::bake::fast::{tiles_per_side, FastLevel, FastPlan};
+use crate::bake::plan::SpecularLevel;
+use crate::texture::Cubemap;
+use crate::{Error, Result};
+use wgpu::util::DeviceExt;
+
+/// Keep in sync: `Params` in shaders/specular.wgsl (32 bytes, checked against naga's
+/// layout by the tests).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Params {
+    /// alpha^2 (1 for the irradiance).
+    pub a2: f32,
+    /// (1 - alpha^2) / 2 (0 for the irradiance).
+    pub c: f32,
+    /// Output face size.
+    pub size: u32,
+    /// Output tiles per face side.
+    pub tiles_per_side: u32,
+    /// Near texels per far texel (f^2).
+    pub children: u32,
+    /// Texels of the sparse set.
+    pub sun_count: u32,
+    /// The face of this dispatch.
+    pub face: u32,
+    /// Padding.
+    pub pad: u32,
+}
+
+/// Keep in sync: `Texel` in shaders/specular.wgsl (32 bytes).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct GpuTexel {
+    /// Unit direction, solid angle (sr).
+    pub dir_omega: [f32; 4],
+    /// Radiance x solid angle, RGB; w unused.
+    pub weighted: [f32; 4],
+}
+
+fn texels(set: &SourceSet) -> Vec<GpuTexel> {
+    let mut v: Vec<GpuTexel> = (0..set.len())
+        .map(|k| GpuTexel {
+            dir_omega: [set.dir[0][k], set.dir[1][k], set.dir[2][k], set.omega[k]],
+            weighted: [
+                set.weighted[0][k],
+                set.weighted[1][k],
+                set.weighted[2][k],
+                0.0,
+            ],
+        })
+        .collect();
+    // Bindings may not be empty.
+    if v.is_empty() {
+        v.push(GpuTexel::zeroed_texel());
+    }
+    v
+}
+
+impl GpuTexel {
+    fn zeroed_texel() -> Self {
+        bytemuck::Zeroable::zeroed()
+    }
+}
+
+/// The resident inputs of the specular and irradiance stages.
+pub struct GpuSources {
+    levels: Vec<(u32, wgpu::Buffer)>,
+    sun: wgpu::Buffer,
+    sun_count: u32,
+    pipeline: wgpu::ComputePipeline,
+}
+
+impl GpuSources {
+    /// Uploads the pyramid and the sparse set, and builds the pipeline.
+    ///
+    /// # Errors
+    /// [`Error::Gpu`] if a buffer exceeds the adapter's limits or the shader fails.
+    pub fn new(ctx: &GpuContext, pyramid: &SourcePyramid, sun: &SourceSet) -> Result<Self> {
+        let mut levels = Vec::new();
+        for set in pyramid.levels() {
+            let data = texels(set);
+            ctx.check_binding(
+                "the source pyramid",
+                std::mem::size_of_val(&data[..]) as u64,
+            )?;
+            let buf = ctx
+                .device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("source level"),
+                    contents: bytemuck::cast_slice(&data),
+                    usage: wgpu::BufferUsages::STORAGE,
+                });
+            levels.push((set.size, buf));
+        }
+        let sun_data = texels(sun);
+        ctx.check_binding(
+            "the sparse set",
+            std::mem::size_of_val(&sun_data[..]) as u64,
+        )?;
+        let sun_buf = ctx
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("sparse set"),
+                contents: bytemuck::cast_slice(&sun_data),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
+        let source = super::shader_source("specular").unwrap_or_default();
+        let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = ctx
+            .device
+            .create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("specular.wgsl"),
+                source: wgpu::ShaderSource::Wgsl(source.into()),
+            });
+        let pipeline = ctx
+            .device
+            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some("specular"),
+                layout: None,
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: wgpu::PipelineCompilationOptions::default(),
+                cache: None,
+            });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu {
+                reason: format!("specular.wgsl: {e}"),
+            });
+        }
+        Ok(GpuSources {
+            levels,
+            sun: sun_buf,
+            sun_count: sun.len() as u32,
+            pipeline,
+        })
+    }
+
+    fn level(&self, size: u32) -> &wgpu::Buffer {
+        let top = self.levels[0].0;
+        let k = (top / size.clamp(8, top)).trailing_zeros() as usize;
+        &self.levels[k.min(self.levels.len() - 1)].1
+    }
+}
+
+/// Far runs (the complement of the near set) and near runs of every tile, as the shader
+/// reads them: per tile [far_start, far_end, near_start, near_end) into `runs`.
+fn tile_runs(sets: &[Vec<u32>], far_count: u32) -> (Vec<[u32; 4]>, Vec<[u32; 2]>) {
+    let mut tiles = Vec::with_capacity(sets.len());
+    let mut runs: Vec<[u32; 2]> = Vec::new();
+    for near in sets {
+        let far_start = runs.len() as u32;
+        let mut next = 0u32;
+        for &c in near {
+            if c > next {
+                runs.push([next, c]);
+            }
+            next = c + 1;
+        }
+        if next < far_count {
+            runs.push([next, far_count]);
+        }
+        let near_start = runs.len() as u32;
+        for &c in near {
+            let extends = runs.len() as u32 > near_start && runs.last().is_some_and(|r| r[1] == c);
+            match runs.last_mut() {
+                Some(r) if extends => r[1] = c + 1,
+                _ => runs.push([c, c + 1]),
+            }
+        }
+        tiles.push([far_start, near_start, near_start, runs.len() as u32]);
+    }
+    if runs.is_empty() {
+        runs.push([0, 0]);
+    }
+    (tiles, runs)
+}
+
+/// One dispatch set: every face of a cube of `size`, summed over `far` / `near`.
+#[allow(clippy::too_many_arguments, reason = "the shader's bindings, one each")]
+fn run_cube(
+    ctx: &GpuContext,
+    src: &GpuSources,
+    size: u32,
+    a2: f32,
+    c: f32,
+    far: &wgpu::Buffer,
+    near: &wgpu::Buffer,
+    children: u32,
+    sets: &[Vec<u32>],
+    far_count: u32,
+) -> Result<Cubemap> {
+    let tps = tiles_per_side(size);
+    let (tiles, runs) = tile_runs(sets, far_count);
+    let face_bytes = u64::from(size) * u64::from(size) * 16;
+    ctx.check_binding("one output face", face_bytes)?;
+    let tiles_buf = ctx
+        .device
+        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("tile runs"),
+            contents: bytemuck::cast_slice(&tiles),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+    let runs_buf = ctx
+        .device
+        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("runs"),
+            contents: bytemuck::cast_slice(&runs),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+    let out = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("faces"),
+        size: 6 * face_bytes,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let readback = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback"),
+        size: 6 * face_bytes,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let layout = src.pipeline.get_bind_group_layout(0);
+    let mut encoder = ctx
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("specular"),
+        });
+    let mut keep = Vec::new();
+    for face in 0..6u32 {
+        let params = Params {
+            a2,
+            c,
+            size,
+            tiles_per_side: tps,
+            children,
+            sun_count: src.sun_count,
+            face,
+            pad: 0,
+        };
+        let ubuf = ctx
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("params"),
+                contents: bytemuck::bytes_of(&params),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+        let face_out = wgpu::BufferBinding {
+            buffer: &out,
+            offset: u64::from(face) * face_bytes,
+            size: std::num::NonZeroU64::new(face_bytes),
+        };
+        let bind = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("specular"),
+            layout: &layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: ubuf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: far.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: near.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: src.sun.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: tiles_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 5,
+                    resource: runs_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 6,
+                    resource: wgpu::BindingResource::Buffer(face_out),
+                },
+            ],
+        });
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("specular"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&src.pipeline);
+            pass.set_bind_group(0, &bind, &[]);
+            pass.dispatch_workgroups(tps, tps, 1);
+        }
+        keep.push((ubuf, bind));
+    }
+    encoder.copy_buffer_to_buffer(&out, 0, &readback, 0, 6 * face_bytes);
+    ctx.queue.submit([encoder.finish()]);
+    let slice = readback.slice(..);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    ctx.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| Error::Gpu {
+            reason: format!("waiting for the device: {e}"),
+        })?;
+    match rx.recv() {
+        Ok(Ok(())) => {}
+        _ => {
+            return Err(Error::Gpu {
+                reason: "reading the results back failed".into(),
+            })
+        }
+    }
+    let view = slice.get_mapped_range().map_err(|e| Error::Gpu {
+        reason: format!("mapping the results: {e}"),
+    })?;
+    let values: &[[f32; 4]] = bytemuck::cast_slice(&view);
+    let cube = Cubemap {
+        size,
+        texels: values.iter().map(|v| [v[0], v[1], v[2]]).collect(),
+    };
+    drop(view);
+    readback.unmap();
+    drop(keep);
+    Ok(cube)
+}
+
+/// One specular mip >= 1 (`backend::cpu::specular::prefilter_level` on the GPU).
+///
+/// # Errors
+/// [`Error::Gpu`] if the device fails or a limit is exceeded.
+pub fn prefilter_level(
+    ctx: &GpuContext,
+    src: &GpuSources,
+    pyramid: &SourcePyramid,
+    level: &SpecularLevel,
+    fast: &FastLevel,
+) -> Result<Cubemap> {
+    let near_size = pyramid.level(fast.near_size).size;
+    let far_size = pyramid.level(fast.far_size).size;
+    let children = (near_size / far_size.max(1)).max(1).pow(2);
+    let sets = fast.tile_near_sets(level.size);
+    let a2 = (level.alpha * level.alpha) as f32;
+    run_cube(
+        ctx,
+        src,
+        level.size,
+        a2,
+        0.5 * (1.0 - a2),
+        src.level(fast.far_size),
+        src.level(fast.near_size),
+        children,
+        &sets,
+        6 * far_size * far_size,
+    )
+}
+
+/// The irradiance (`backend::cpu::specular::irradiance` on the GPU): every texel of the
+/// irradiance source is far, nothing is near.
+///
+/// # Errors
+/// [`Error::Gpu`] if the device fails or a limit is exceeded.
+pub fn irradiance(
+    ctx: &GpuContext,
+    src: &GpuSources,
+    pyramid: &SourcePyramid,
+    size: u32,
+    plan: &FastPlan,
+) -> Result<Cubemap> {
+    let n = pyramid.level(plan.irradiance_source).size;
+    let tiles = 6 * tiles_per_side(size).pow(2) as usize;
+    let buf = src.level(plan.irradiance_source);
+    run_cube(
+        ctx,
+        src,
+        size,
+        1.0,
+        0.0,
+        buf,
+        buf,
+        1,
+        &vec![Vec::new(); tiles],
+        6 * n * n,
+    )
+}

@@ -1,0 +1,361 @@
+//! The GPU backend against the CPU: agreement per stage and mip, analytic tests on every
+//! backend (`backend_test!`), the CLI's `--backend`, and the shaders against naga.
+//!
+//! Without an adapter the GPU halves print SKIPPED; with IBLBAKE_REQUIRE_GPU=1 (CI, on
+//! the software Vulkan driver) a missing adapter fails instead.
+
+use iblbake::backend::cpu::specular::{self as cpu, SourcePyramid};
+use iblbake::backend::gpu::specular as gpu;
+use iblbake::backend::gpu::GpuContext;
+use iblbake::bake::fast::{FastPlan, Preset};
+use iblbake::bake::plan::{RoughnessMapping, SpecularPlan};
+use iblbake::math::direction::equirect_texel_direction;
+use iblbake::texture::equirect::LUMINANCE;
+use iblbake::texture::{Cubemap, Equirect};
+use std::sync::OnceLock;
+
+/// The shared GPU context, or `None` after a loud SKIPPED (a failure when required).
+fn gpu_or_skip(test: &str) -> Option<&'static GpuContext> {
+    static CTX: OnceLock<Result<GpuContext, String>> = OnceLock::new();
+    match CTX.get_or_init(|| GpuContext::open().map_err(|e| e.to_string())) {
+        Ok(ctx) => Some(ctx),
+        Err(e) => {
+            let required = std::env::var("IBLBAKE_REQUIRE_GPU").is_ok_and(|v| v == "1");
+            assert!(!required, "{test}: IBLBAKE_REQUIRE_GPU=1 but {e}");
+            eprintln!("SKIPPED {test}: {e} (set IBLBAKE_REQUIRE_GPU=1 to fail instead)");
+            None
+        }
+    }
+}
+
+/// Which backend a `backend_test!` half runs on.
+#[derive(Clone, Copy)]
+enum Backend {
+    Cpu,
+    Gpu(&'static GpuContext),
+}
+
+/// Runs a test body once per backend, as `name::cpu` and `name::gpu` (ripgrep's
+/// `rgtest!`).
+macro_rules! backend_test {
+    ($name:ident, $body:expr) => {
+        mod $name {
+            use super::*;
+            #[test]
+            fn cpu() {
+                ($body)(Backend::Cpu);
+            }
+            #[test]
+            fn gpu() {
+                if let Some(ctx) = gpu_or_skip(concat!(stringify!($name), "::gpu")) {
+                    ($body)(Backend::Gpu(ctx));
+                }
+            }
+        }
+    };
+}
+
+fn probe_from(w: u32, h: u32, f: impl Fn(glam::DVec3) -> [f32; 3]) -> Equirect {
+    Equirect {
+        width: w,
+        height: h,
+        source_channels: 3,
+        texels: (0..h)
+            .flat_map(|y| (0..w).map(move |x| (x, y)))
+            .map(|(x, y)| f(equirect_texel_direction(x, y, w, h)))
+            .collect(),
+    }
+}
+
+/// Every fast-path product (specular mips >= 1, then the irradiance) on one backend.
+fn fast_products(probe: &Equirect, face: u32, backend: Backend) -> Vec<Cubemap> {
+    let plan = SpecularPlan::new(face, 8, RoughnessMapping::Linear).unwrap();
+    let fast = FastPlan::new(&plan, Preset::Default);
+    let (sparse, sun) = cpu::split_sun(probe, &fast);
+    let pyramid = SourcePyramid::new(probe, &sparse, fast.source_size);
+    let mut out = Vec::new();
+    match backend {
+        Backend::Cpu => {
+            for (m, level) in plan.levels.iter().enumerate().skip(1) {
+                out.push(cpu::prefilter_level(&pyramid, &sun, level, &fast.levels[m]));
+            }
+            out.push(cpu::irradiance(&pyramid, &sun, 8, &fast));
+        }
+        Backend::Gpu(ctx) => {
+            let src = gpu::GpuSources::new(ctx, &pyramid, &sun).unwrap();
+            for (m, level) in plan.levels.iter().enumerate().skip(1) {
+                out.push(
+                    gpu::prefilter_level(ctx, &src, &pyramid, level, &fast.levels[m]).unwrap(),
+                );
+            }
+            out.push(gpu::irradiance(ctx, &src, &pyramid, 8, &fast).unwrap());
+        }
+    }
+    out
+}
+
+backend_test!(furnace_is_exact_on_every_mip, |backend| {
+    let c = [0.75f32, 2.0, 1e3];
+    let probe = probe_from(64, 32, |_| c);
+    for (m, cube) in fast_products(&probe, 32, backend).iter().enumerate() {
+        for t in &cube.texels {
+            for ch in 0..3 {
+                let rel = (t[ch] / c[ch] - 1.0).abs();
+                assert!(rel < 2e-5, "product {m}: {t:?} vs {c:?}");
+            }
+        }
+    }
+});
+
+backend_test!(a_sun_lights_its_own_face_brightest, |backend| {
+    // A sun towards +X: on every mip the brightest texel is on face +X (layer 0) and the
+    // opposite face is darker than it; a flipped or mislabelled face fails this.
+    let sun = glam::DVec3::new(1.0, 0.2, 0.1).normalize();
+    let probe = probe_from(128, 64, |d| {
+        if d.dot(sun) > 0.995 {
+            [5e4; 3]
+        } else {
+            [0.1; 3]
+        }
+    });
+    for (m, cube) in fast_products(&probe, 32, backend).iter().enumerate() {
+        let n = (cube.size * cube.size) as usize;
+        let brightest = (0..cube.texels.len())
+            .max_by(|&a, &b| cube.texels[a][0].total_cmp(&cube.texels[b][0]))
+            .unwrap();
+        assert_eq!(
+            brightest / n,
+            0,
+            "product {m}: brightest texel on layer {}",
+            brightest / n
+        );
+        let face_sum = |f: usize| {
+            cube.texels[f * n..(f + 1) * n]
+                .iter()
+                .map(|t| f64::from(t[0]))
+                .sum::<f64>()
+        };
+        assert!(face_sum(0) > 2.0 * face_sum(1), "product {m}");
+    }
+});
+
+/// Per-texel relative luminance differences of `got` against `want`: (mean, p99.9).
+fn rel_diffs(got: &Cubemap, want: &Cubemap) -> (f64, f64) {
+    let lum = |t: &[f32; 3]| (0..3).map(|c| LUMINANCE[c] * f64::from(t[c])).sum::<f64>();
+    let mut d: Vec<f64> = got
+        .texels
+        .iter()
+        .zip(&want.texels)
+        .map(|(g, w)| (lum(g) - lum(w)).abs() / lum(w).max(1e-30))
+        .collect();
+    let mean = d.iter().sum::<f64>() / d.len() as f64;
+    d.sort_by(f64::total_cmp);
+    (
+        mean,
+        d[((d.len() as f64 * 0.999) as usize).min(d.len() - 1)],
+    )
+}
+
+/// The agreement bars, one table, with their reasons. Both backends sum the same texels
+/// with the same f32 kernel; they differ in summation order (8 lanes on the CPU, one
+/// sequential sum per invocation on the GPU) and in the GPU's own normalize/divide
+/// rounding, so differences are f32 rounding of sums of up to ~10^4 terms.
+const AGREEMENT: [(&str, f64, f64, &str); 2] = [
+    (
+        "specular mip",
+        5e-6,
+        3e-5,
+        "f32 sums of ~10^3-10^4 terms in another order; the narrow lobe of mip 1 amplifies direction rounding (1 ulp of r moves the peak weight by ~1e-5 relative)",
+    ),
+    (
+        "irradiance",
+        5e-6,
+        3e-5,
+        "f32 sums of 6144 + sparse terms in another order",
+    ),
+];
+
+#[test]
+fn gpu_agrees_with_cpu_per_stage_and_mip() {
+    let Some(ctx) = gpu_or_skip("gpu_agrees_with_cpu_per_stage_and_mip") else {
+        return;
+    };
+    let sun = glam::DVec3::new(0.3, 0.6, 0.5).normalize();
+    let synthetic = probe_from(256, 128, |d| {
+        if d.dot(sun) > 0.9995 {
+            [50_000.0; 3]
+        } else {
+            [
+                0.5 + 0.5 * d.y.max(0.0) as f32,
+                0.7,
+                1.0 + (d.x as f32).max(0.0),
+            ]
+        }
+    });
+    let mut apartment =
+        iblbake::io::read_probe(&crate::util::testdata("pmndrs_apartment.exr")).unwrap();
+    iblbake::bake::probe::prepare(&mut apartment, std::path::Path::new("apartment"), false)
+        .unwrap();
+    println!("adapter: {}", ctx.adapter);
+    println!("| probe | product | mean rel diff | p99.9 rel diff | bar (mean / p99.9) |");
+    for (name, probe) in [("sun", &synthetic), ("apartment", &apartment)] {
+        let want = fast_products(probe, 64, Backend::Cpu);
+        let got = fast_products(probe, 64, Backend::Gpu(ctx));
+        for (k, (g, w)) in got.iter().zip(&want).enumerate() {
+            let irradiance = k + 1 == want.len();
+            let (label, mean_bar, p999_bar, _) = AGREEMENT[usize::from(irradiance)];
+            let (mean, p999) = rel_diffs(g, w);
+            let product = if irradiance {
+                "irradiance".to_string()
+            } else {
+                format!("mip {}", k + 1)
+            };
+            println!("| {name} | {product} | {mean:.2e} | {p999:.2e} | {mean_bar:.0e} / {p999_bar:.0e} |");
+            assert!(
+                mean <= mean_bar && p999 <= p999_bar,
+                "{name} {product} ({label}): mean {mean:.3e}, p99.9 {p999:.3e}"
+            );
+        }
+    }
+}
+
+#[test]
+fn every_shader_validates_and_its_structs_match_the_rust_ones() {
+    for stage in iblbake::backend::gpu::STAGES {
+        let source = iblbake::backend::gpu::shader_source(stage).unwrap();
+        let module = naga::front::wgsl::parse_str(&source)
+            .unwrap_or_else(|e| panic!("{stage}.wgsl: {}", e.emit_to_string(&source)));
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::all(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{stage}.wgsl: {e:?}"));
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(module.to_ctx()).unwrap();
+        let size_of = |name: &str| {
+            module
+                .types
+                .iter()
+                .find(|(_, t)| t.name.as_deref() == Some(name))
+                .map(|(h, _)| layouter[h].size as usize)
+                .unwrap_or_else(|| panic!("{stage}.wgsl has no struct {name}"))
+        };
+        if stage == "specular" {
+            assert_eq!(size_of("Params"), std::mem::size_of::<gpu::Params>());
+            assert_eq!(size_of("Texel"), std::mem::size_of::<gpu::GpuTexel>());
+        }
+    }
+    // Every .wgsl file in shaders/ is a known stage or shared code.
+    for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "wgsl") {
+            let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
+            assert!(
+                iblbake::backend::gpu::STAGES.contains(&stem.as_str()),
+                "{stem}.wgsl is not wired"
+            );
+            let cpu_twin = format!("{}/src/backend/cpu/{stem}.rs", env!("CARGO_MANIFEST_DIR"));
+            assert!(
+                std::path::Path::new(&cpu_twin).is_file(),
+                "{stem}.wgsl has no CPU twin"
+            );
+        }
+    }
+}
+
+#[test]
+fn cli_gpu_bake_matches_the_cpu_bake() {
+    if gpu_or_skip("cli_gpu_bake_matches_the_cpu_bake").is_none() {
+        return;
+    }
+    let dir = crate::util::test_dir("gpu_cli");
+    let probe = crate::util::testdata("pmndrs_apartment.exr");
+    let bake = |backend: &str| {
+        let out = dir.join(backend);
+        let o = crate::util::iblbake(
+            &[
+                "bake",
+                probe.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "--format",
+                "rgba32f",
+                "--size",
+                "64",
+                "--outputs",
+                "specular,irradiance",
+                "--backend",
+                backend,
+                "--json",
+            ],
+            &dir,
+        );
+        assert!(
+            o.status.success(),
+            "{backend}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        (out, json)
+    };
+    let (cpu_dir, cpu_json) = bake("cpu");
+    let (gpu_dir, gpu_json) = bake("gpu");
+    assert_eq!(cpu_json["backend"]["kind"], "cpu");
+    assert_eq!(gpu_json["backend"]["kind"], "gpu");
+    assert!(gpu_json["backend"]["adapter"]["name"].is_string());
+    for file in ["specular.ktx2", "irradiance.ktx2"] {
+        let a = crate::util::ktx_values(&cpu_dir.join(file));
+        let b = crate::util::ktx_values(&gpu_dir.join(file));
+        assert_eq!(a.len(), b.len());
+        let worst = a
+            .iter()
+            .zip(&b)
+            .map(|(x, y)| (x - y).abs() / x.abs().max(1e-3))
+            .fold(0.0f32, f32::max);
+        // Level 0 is computed on the CPU for both; the rest agree as in the table above.
+        assert!(worst < 1e-3, "{file}: worst relative difference {worst}");
+        let bytes = std::fs::read(gpu_dir.join(file)).unwrap();
+        let text = String::from_utf8_lossy(&bytes);
+        assert!(
+            text.contains("iblbake.backend") && text.contains("gpu: "),
+            "{file}: no backend metadata"
+        );
+    }
+}
+
+#[test]
+fn auto_without_a_vulkan_driver_bakes_on_the_cpu_and_says_so() {
+    let dir = crate::util::test_dir("gpu_auto");
+    let probe = crate::util::testdata("pmndrs_apartment.exr");
+    let out = dir.join("out");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_iblbake"))
+        .args(["bake", probe.to_str().unwrap(), "-o", out.to_str().unwrap()])
+        .args(["--size", "32", "--outputs", "specular", "--backend", "auto"])
+        // No Vulkan driver: the loader finds none.
+        .env("VK_ICD_FILENAMES", "/nonexistent.json")
+        .env("VK_DRIVER_FILES", "/nonexistent.json")
+        .env("IBLBAKE_CACHE_DIR", dir.join("cache"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    let lines: Vec<&str> = err.lines().filter(|l| l.contains("info:")).collect();
+    assert_eq!(lines.len(), 1, "{err}");
+    assert!(lines[0].contains("baking on the CPU"), "{err}");
+    assert!(out.join("specular.ktx2").is_file());
+    // --backend gpu without a driver is an error naming what was tried.
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_iblbake"))
+        .args(["bake", probe.to_str().unwrap(), "-o", out.to_str().unwrap()])
+        .args(["--size", "32", "--outputs", "specular", "--backend", "gpu"])
+        .env("VK_ICD_FILENAMES", "/nonexistent.json")
+        .env("VK_DRIVER_FILES", "/nonexistent.json")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("Vulkan") && err.contains("no adapter"),
+        "{err}"
+    );
+}
