@@ -219,6 +219,34 @@ fn gpu_agrees_with_cpu_per_stage_and_mip() {
     }
 }
 
+/// SH9: the GPU's per-row sums are f32 (64 lanes, then a fixed tree), the CPU's f64;
+/// both finish with the same f64 combine. Bar: max |c_gpu - c_cpu| <= 1e-5 |c0|.
+const SH9_BAR: f64 = 1e-5;
+
+#[test]
+fn gpu_sh9_agrees_with_cpu_and_is_deterministic() {
+    let Some(ctx) = gpu_or_skip("gpu_sh9_agrees_with_cpu_and_is_deterministic") else {
+        return;
+    };
+    for name in ["pmndrs_apartment.exr", "blender_sunset.hdr"] {
+        let mut probe = iblbake::io::read_probe(&crate::util::testdata(name)).unwrap();
+        iblbake::bake::probe::prepare(&mut probe, std::path::Path::new(name), false).unwrap();
+        let want = iblbake::backend::cpu::sh9::sh9_exact(&probe);
+        let got = iblbake::backend::gpu::sh9::sh9_exact(ctx, &probe).unwrap();
+        let again = iblbake::backend::gpu::sh9::sh9_exact(ctx, &probe).unwrap();
+        assert_eq!(got, again, "{name}: two GPU runs differ");
+        let scale = (0..3).map(|c| want[0][c].abs()).fold(0.0, f64::max);
+        let worst = got
+            .iter()
+            .zip(&want)
+            .flat_map(|(a, b)| (0..3).map(move |c| (a[c] - b[c]).abs()))
+            .fold(0.0, f64::max)
+            / scale;
+        println!("| {name} | sh9 | max |dc|/|c0| {worst:.2e} | bar {SH9_BAR:.0e} |");
+        assert!(worst <= SH9_BAR, "{name}: {worst:e}");
+    }
+}
+
 #[test]
 fn every_shader_validates_and_its_structs_match_the_rust_ones() {
     for stage in iblbake::backend::gpu::STAGES {
@@ -241,9 +269,22 @@ fn every_shader_validates_and_its_structs_match_the_rust_ones() {
                 .map(|(h, _)| layouter[h].size as usize)
                 .unwrap_or_else(|| panic!("{stage}.wgsl has no struct {name}"))
         };
-        if stage == "specular" {
-            assert_eq!(size_of("Params"), std::mem::size_of::<gpu::Params>());
-            assert_eq!(size_of("Texel"), std::mem::size_of::<gpu::GpuTexel>());
+        match stage {
+            "specular" => {
+                assert_eq!(size_of("Params"), std::mem::size_of::<gpu::Params>());
+                assert_eq!(size_of("Texel"), std::mem::size_of::<gpu::GpuTexel>());
+            }
+            "sh9" => {
+                use iblbake::backend::gpu::sh9;
+                assert_eq!(size_of("Params"), std::mem::size_of::<sh9::Params>());
+                assert_eq!(size_of("Phi"), std::mem::size_of::<sh9::Phi>());
+            }
+            "brdf_lut" => {
+                use iblbake::backend::gpu::brdf_lut;
+                assert_eq!(size_of("Params"), std::mem::size_of::<brdf_lut::Params>());
+                assert_eq!(size_of("Pair"), std::mem::size_of::<brdf_lut::Pair>());
+            }
+            _ => panic!("{stage}: no struct check"),
         }
     }
     // Every .wgsl file in shaders/ is a known stage or shared code.
@@ -358,4 +399,39 @@ fn auto_without_a_vulkan_driver_bakes_on_the_cpu_and_says_so() {
         err.contains("Vulkan") && err.contains("no adapter"),
         "{err}"
     );
+}
+
+/// LUTs: the GPU kernel is f32 with blocked sums; bar 1e-5 max |difference| (issue 4).
+const LUT_BAR: f32 = 1e-5;
+
+#[test]
+fn gpu_luts_agree_with_cpu_for_every_variant() {
+    use iblbake::bake::lut::{LutPlan, LutVariant};
+    let Some(ctx) = gpu_or_skip("gpu_luts_agree_with_cpu_for_every_variant") else {
+        return;
+    };
+    let cases = LutVariant::ALL
+        .iter()
+        .map(|&v| (v, 32))
+        .chain([(LutVariant::Smith, 128)]);
+    for (variant, n) in cases {
+        let plan = LutPlan::new(n, n, variant).unwrap();
+        let want = iblbake::backend::cpu::brdf_lut::brdf_lut(&plan);
+        let got = iblbake::backend::gpu::brdf_lut::brdf_lut(ctx, &plan).unwrap();
+        let (mut worst, mut at) = (0.0f32, 0);
+        for (k, (g, w)) in got.texels.iter().zip(&want.texels).enumerate() {
+            for c in 0..2 {
+                let d = (g[c] - w[c]).abs();
+                if d > worst {
+                    (worst, at) = (d, k);
+                }
+            }
+        }
+        println!(
+            "| lut {variant} {n}x{n} | max |diff| {worst:.2e} at NdotV column {}, roughness row {} | bar {LUT_BAR:.0e} |",
+            at % n as usize,
+            at / n as usize
+        );
+        assert!(worst <= LUT_BAR, "{variant}: {worst:e} at texel {at}");
+    }
 }

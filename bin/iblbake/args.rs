@@ -88,6 +88,10 @@ pub enum Command {
         /// Supercompress a .ktx2 output with zstd at this level (1..=22).
         #[arg(long, value_parser = clap::value_parser!(i32).range(1..=22))]
         zstd: Option<i32>,
+        /// Where to compute: auto (a hardware Vulkan/Metal/DX12 adapter if one opens,
+        /// else the CPU, saying so in one line), cpu, or gpu (an error without an adapter).
+        #[arg(long, default_value = "auto")]
+        backend: String,
     },
     /// Measure time against error: sweep the fast path's knobs over the probes, time
     /// whole bakes (median of --runs after a warm-up) and compare every point with the
@@ -102,7 +106,7 @@ pub enum Command {
         /// Timed runs per point, after one warm-up run.
         #[arg(long, default_value_t = 5)]
         runs: usize,
-        /// The presets only (no sweep, no scaling series).
+        /// The presets only (no sweep).
         #[arg(long)]
         quick: bool,
         /// Skip the scaling series (face 128..1024, probe 512x256..8192x4096).

@@ -165,6 +165,7 @@ fn run(cli: Cli) -> Result<()> {
             output,
             format,
             zstd,
+            backend,
         } => {
             // Validate everything before any work.
             let variant: LutVariant = variant.parse()?;
@@ -176,7 +177,14 @@ fn run(cli: Cli) -> Result<()> {
                 LutFormat::Rg32f => KtxFormat::Rg32f,
             };
             let plan = LutPlan::new(w, h, variant)?;
-            let lut = iblbake::backend::cpu::brdf_lut::brdf_lut(&plan);
+            let choice: iblbake::backend::BackendChoice = backend.parse()?;
+            let lut = match open_backend(
+                choice,
+                iblbake::bake::pipeline::Quality::Fast(iblbake::bake::fast::Preset::Default),
+            )? {
+                Some(ctx) => iblbake::backend::gpu::brdf_lut::brdf_lut(&ctx, &plan)?,
+                None => iblbake::backend::cpu::brdf_lut::brdf_lut(&plan),
+            };
             let metadata = iblbake::bake::metadata::lut_metadata(&plan, format.name());
             iblbake::io::write_lut(&output, &lut, &metadata, format, zstd)
                 .with_context(|| format!("writing the {variant} LUT"))?;
@@ -292,7 +300,7 @@ fn bench(
         out,
         runs,
         quick,
-        scaling: !quick && !no_scaling,
+        scaling: !no_scaling,
         this_binary: std::env::current_exe().ok(),
         baseline,
         cache_dir,

@@ -96,12 +96,14 @@ impl Preset {
     /// The preset's knobs.
     #[must_use]
     pub fn knobs(self) -> FastKnobs {
-        // Chosen from the measured front (docs/bench/, README): draft is its fast end,
-        // default its knee, high its accurate end.
+        // Chosen from the measured front (docs/bench/2026-12-13-2cpu-x86_64-sweep): draft
+        // is its fast end, default its knee (the point "segments=1": as accurate as any
+        // point up to 1.3 s, 0.73 s), high its accurate end (the point "min-near=1": the
+        // lowest error measured, at 40 % of the time of the previous high preset).
         let (per_lobe, cone_lobes, far_ratio, min_near_ratio, segments) = match self {
             Preset::Draft => (2.0, 2.0, 8, 0.0, 1),
-            Preset::Default => (4.0, 3.0, 4, 0.5, 2),
-            Preset::High => (6.0, 6.0, 2, 1.0, 4),
+            Preset::Default => (4.0, 3.0, 4, 0.5, 1),
+            Preset::High => (4.0, 3.0, 4, 1.0, 2),
         };
         FastKnobs {
             per_lobe,

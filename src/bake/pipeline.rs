@@ -344,7 +344,12 @@ pub fn compute(
     }
     if outs.has(Output::Sh) || outs.has(Output::Manifest) {
         let t = Instant::now();
-        p.sh9 = Some(reference::sh9_exact(probe));
+        p.sh9 = Some(match gpu {
+            Some(ctx) if settings.quality != Quality::Reference => {
+                crate::backend::gpu::sh9::sh9_exact(ctx, probe)?
+            }
+            _ => reference::sh9_exact(probe),
+        });
         timed("sh9", t);
     }
     if outs.has(Output::Lut) {

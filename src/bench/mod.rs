@@ -34,6 +34,8 @@ pub struct SweepPoint {
 
 /// The sweep: every preset, then one knob at a time around the default, then a few
 /// combinations towards both ends of the front. `quick` keeps the presets only.
+/// Points whose knobs give the same plan (e.g. per-lobe 2 and 3 when the near floor
+/// decides) are measured separately; their spread shows the timing noise.
 #[must_use]
 pub fn sweep(quick: bool) -> Vec<SweepPoint> {
     let mut points: Vec<SweepPoint> = Preset::ALL
@@ -79,7 +81,7 @@ pub fn sweep(quick: bool) -> Vec<SweepPoint> {
             },
         );
     }
-    for v in [1, 4] {
+    for v in [2, 4] {
         add(format!("segments={v}"), FastKnobs { segments: v, ..d });
     }
     // Combinations towards both ends of the front.

@@ -2,6 +2,7 @@
 
 pub mod brdf_lut;
 pub mod reference;
+pub mod sh9;
 pub mod specular;
 
 use crate::math::direction::{cube_texel_direction, CubeFace};

@@ -377,87 +377,11 @@ fn irradiance_kernel(probe: &Equirect) -> impl Fn(DVec3) -> [f64; 3] + Sync {
     }
 }
 
-/// The contract's SH9 irradiance coefficients of the piecewise-constant probe, exact:
-/// every basis function is a polynomial of degree <= 2 in (x, y, z), whose integral over
-/// a lat-long texel has a closed form. Also used by the fast path (it is cheap).
+/// The contract's SH9 irradiance coefficients of the piecewise-constant probe, exact
+/// (`backend::cpu::sh9`). Also used by the fast path (it is cheap).
 #[must_use]
 pub fn sh9_exact(probe: &Equirect) -> [[f64; 3]; 9] {
-    let (w, h) = (probe.width as usize, probe.height as usize);
-    // phi-part integrals per column: [1, cos, sin, cos^2, sin^2, sin cos].
-    let col: Vec<[f64; 6]> = (0..w)
-        .map(|x| {
-            let p0 = 2.0 * PI * (x as f64 / w as f64 - 0.5);
-            let p1 = 2.0 * PI * ((x + 1) as f64 / w as f64 - 0.5);
-            let f = |p: f64| {
-                [
-                    p,
-                    p.sin(),
-                    -p.cos(),
-                    p / 2.0 + (2.0 * p).sin() / 4.0,
-                    p / 2.0 - (2.0 * p).sin() / 4.0,
-                    p.sin().powi(2) / 2.0,
-                ]
-            };
-            let (a, b) = (f(p0), f(p1));
-            std::array::from_fn(|k| b[k] - a[k])
-        })
-        .collect();
-    let mut coeffs = [[0.0f64; 3]; 9];
-    for y in 0..h {
-        let t0 = PI * y as f64 / h as f64;
-        let t1 = PI * (y + 1) as f64 / h as f64;
-        // theta-part integrals (with the sin theta of dw):
-        // [sin, cos sin, sin^2, sin^3, cos sin^2, cos^2 sin]
-        let f = |t: f64| {
-            let (s, c) = t.sin_cos();
-            [
-                -c,
-                s * s / 2.0,
-                t / 2.0 - (2.0 * t).sin() / 4.0,
-                -c + c * c * c / 3.0,
-                s * s * s / 3.0,
-                -c * c * c / 3.0,
-            ]
-        };
-        let (a, b) = (f(t0), f(t1));
-        let th: [f64; 6] = std::array::from_fn(|k| b[k] - a[k]);
-        for (x, p) in col.iter().enumerate() {
-            // x = sin cos(phi), y = cos(theta), z = sin sin(phi).
-            let one = th[0] * p[0];
-            let iy = th[1] * p[0];
-            let iz = th[2] * p[2];
-            let ix = th[2] * p[1];
-            let ixy = th[4] * p[1];
-            let iyz = th[4] * p[2];
-            let izz = th[3] * p[4];
-            let ixz = th[3] * p[5];
-            let ixx = th[3] * p[3];
-            let iyy = th[5] * p[0];
-            let basis_integrals = [
-                0.282095 * one,
-                0.488603 * iy,
-                0.488603 * iz,
-                0.488603 * ix,
-                1.092548 * ixy,
-                1.092548 * iyz,
-                0.315392 * (3.0 * izz - one),
-                1.092548 * ixz,
-                0.546274 * (ixx - iyy),
-            ];
-            let t = probe.texels[y * w + x];
-            for k in 0..9 {
-                for c in 0..3 {
-                    coeffs[k][c] += f64::from(t[c]) * basis_integrals[k];
-                }
-            }
-        }
-    }
-    for k in 0..9 {
-        for c in 0..3 {
-            coeffs[k][c] *= IRRADIANCE_BAND_FACTOR[k];
-        }
-    }
-    coeffs
+    crate::backend::cpu::sh9::sh9_exact(probe)
 }
 
 /// SH9 by texel-centre quadrature (for tests of [`sh9_exact`]).

@@ -8,6 +8,8 @@
 //! (`bake::fast`); the kernels differ from the CPU's only in summation order (one
 //! sequential sum per invocation instead of 8 lanes), so they agree to f32 rounding.
 
+pub mod brdf_lut;
+pub mod sh9;
 pub mod specular;
 
 use crate::{Error, Result};
@@ -131,10 +133,82 @@ pub fn shader_source(stage: &str) -> Option<String> {
     let common = include_str!("../../../shaders/common/cube.wgsl");
     let body = match stage {
         "specular" => include_str!("../../../shaders/specular.wgsl"),
+        "sh9" => include_str!("../../../shaders/sh9.wgsl"),
+        "brdf_lut" => include_str!("../../../shaders/brdf_lut.wgsl"),
         _ => return None,
     };
     Some(format!("{common}\n{body}"))
 }
 
 /// Every stage with a shader.
-pub const STAGES: [&str; 1] = ["specular"];
+pub const STAGES: [&str; 3] = ["specular", "sh9", "brdf_lut"];
+
+/// The compute pipeline of a stage (entry point `main`, layout from the shader).
+pub(crate) fn pipeline(ctx: &GpuContext, stage: &str) -> Result<wgpu::ComputePipeline> {
+    let source = shader_source(stage).ok_or_else(|| Error::Gpu {
+        reason: format!("no shader for stage {stage}"),
+    })?;
+    let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let module = ctx
+        .device
+        .create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(stage),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
+        });
+    let pipeline = ctx
+        .device
+        .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(stage),
+            layout: None,
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: wgpu::PipelineCompilationOptions::default(),
+            cache: None,
+        });
+    if let Some(e) = pollster::block_on(scope.pop()) {
+        return Err(Error::Gpu {
+            reason: format!("{stage}.wgsl: {e}"),
+        });
+    }
+    Ok(pipeline)
+}
+
+/// Copies `bytes` of `src` into a mappable buffer at the end of `encoder`, submits, waits
+/// and returns them.
+pub(crate) fn submit_and_read(
+    ctx: &GpuContext,
+    mut encoder: wgpu::CommandEncoder,
+    src: &wgpu::Buffer,
+    bytes: u64,
+) -> Result<Vec<u8>> {
+    let readback = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback"),
+        size: bytes,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    encoder.copy_buffer_to_buffer(src, 0, &readback, 0, bytes);
+    ctx.queue.submit([encoder.finish()]);
+    let slice = readback.slice(..);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    ctx.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| Error::Gpu {
+            reason: format!("waiting for the device: {e}"),
+        })?;
+    if !matches!(rx.recv(), Ok(Ok(()))) {
+        return Err(Error::Gpu {
+            reason: "reading the results back failed".into(),
+        });
+    }
+    let view = slice.get_mapped_range().map_err(|e| Error::Gpu {
+        reason: format!("mapping the results: {e}"),
+    })?;
+    let out = view.to_vec();
+    drop(view);
+    readback.unmap();
+    Ok(out)
+}

@@ -8,7 +8,7 @@ use crate::backend::gpu::GpuContext;
 use crate::bake::fast::{tiles_per_side, FastLevel, FastPlan};
 use crate::bake::plan::SpecularLevel;
 use crate::texture::Cubemap;
-use crate::{Error, Result};
+use crate::Result;
 use wgpu::util::DeviceExt;
 
 /// Keep in sync: `Params` in shaders/specular.wgsl (32 bytes, checked against naga's
@@ -111,29 +111,7 @@ impl GpuSources {
                 contents: bytemuck::cast_slice(&sun_data),
                 usage: wgpu::BufferUsages::STORAGE,
             });
-        let source = super::shader_source("specular").unwrap_or_default();
-        let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let module = ctx
-            .device
-            .create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("specular.wgsl"),
-                source: wgpu::ShaderSource::Wgsl(source.into()),
-            });
-        let pipeline = ctx
-            .device
-            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some("specular"),
-                layout: None,
-                module: &module,
-                entry_point: Some("main"),
-                compilation_options: wgpu::PipelineCompilationOptions::default(),
-                cache: None,
-            });
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::Gpu {
-                reason: format!("specular.wgsl: {e}"),
-            });
-        }
+        let pipeline = super::pipeline(ctx, "specular")?;
         Ok(GpuSources {
             levels,
             sun: sun_buf,
@@ -220,12 +198,6 @@ fn run_cube(
         usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
         mapped_at_creation: false,
     });
-    let readback = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("readback"),
-        size: 6 * face_bytes,
-        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
     let layout = src.pipeline.get_bind_group_layout(0);
     let mut encoder = ctx
         .device
@@ -301,37 +273,13 @@ fn run_cube(
         }
         keep.push((ubuf, bind));
     }
-    encoder.copy_buffer_to_buffer(&out, 0, &readback, 0, 6 * face_bytes);
-    ctx.queue.submit([encoder.finish()]);
-    let slice = readback.slice(..);
-    let (tx, rx) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    ctx.device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| Error::Gpu {
-            reason: format!("waiting for the device: {e}"),
-        })?;
-    match rx.recv() {
-        Ok(Ok(())) => {}
-        _ => {
-            return Err(Error::Gpu {
-                reason: "reading the results back failed".into(),
-            })
-        }
-    }
-    let view = slice.get_mapped_range().map_err(|e| Error::Gpu {
-        reason: format!("mapping the results: {e}"),
-    })?;
-    let values: &[[f32; 4]] = bytemuck::cast_slice(&view);
+    let bytes = super::submit_and_read(ctx, encoder, &out, 6 * face_bytes)?;
+    drop(keep);
+    let values: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&bytes);
     let cube = Cubemap {
         size,
         texels: values.iter().map(|v| [v[0], v[1], v[2]]).collect(),
     };
-    drop(view);
-    readback.unmap();
-    drop(keep);
     Ok(cube)
 }
 
