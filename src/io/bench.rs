@@ -768,7 +768,7 @@ pub fn summary(cfg: &BenchConfig, report: &BenchReport) -> String {
         .collect();
     if !gpus.is_empty() {
         let _ = writeln!(s, "\n## Backends side by side, default preset\n");
-        let _ = writeln!(s, "Level 0, the source pyramid, SH9 and the LUTs run on the CPU for both; the GPU computes the specular mips >= 1 and the irradiance.\n");
+        let _ = writeln!(s, "Level 0, the source pyramid and the LUTs (from the cache) run on the CPU for both; the GPU computes the specular mips >= 1, the irradiance and SH9.\n");
         let _ = writeln!(s, "| case | backend | total | level0+pyramid | mip1 | mip2 | mip3 | mip4 | irradiance | worst specular rel-RMSE |");
         let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
         for g in gpus {
@@ -846,10 +846,8 @@ pub fn write_report(cfg: &BenchConfig, report: &BenchReport) -> Result<()> {
             preset: p.point.preset.is_some(),
         })
         .collect();
-    let title = format!(
-        "iblbake {}: 2048x1024 probe, 256 cube, whole bake",
-        cfg.machine
-    );
+    let machine = cfg.machine.split(' ').next().unwrap_or_default();
+    let title = format!("iblbake: whole bake of 2048x1024 probes, 256 cube ({machine})");
     let (png, svg) = crate::io::plot::render(&plot, &title)?;
     write_atomic(&cfg.out.join("plot.png"), &png)?;
     write_atomic(&cfg.out.join("plot.svg"), svg.as_bytes())?;

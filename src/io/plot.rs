@@ -61,6 +61,10 @@ fn draw<DB: DrawingBackend>(
     chart
         .configure_mesh()
         .x_desc("median wall time of the whole bake (s)")
+        .x_labels(12)
+        .y_labels(12)
+        .x_label_formatter(&|v| format!("{v:.2}"))
+        .y_label_formatter(&|v| format!("{v:.2}"))
         .y_desc("worst specular rel-RMSE over mips (%)")
         .label_style(("sans-serif", 15))
         .axis_desc_style(("sans-serif", 17))

@@ -5,7 +5,6 @@ use crate::backend::gpu::GpuContext;
 use crate::bake::lut::{LutPlan, LutVariant};
 use crate::texture::BrdfLut;
 use crate::Result;
-use wgpu::util::DeviceExt;
 
 /// Keep in sync: `Params` in shaders/brdf_lut.wgsl (32 bytes).
 #[repr(C)]
@@ -88,14 +87,7 @@ pub fn brdf_lut(ctx: &GpuContext, plan: &LutPlan) -> Result<BrdfLut> {
     let limit = ctx.limits.max_storage_buffer_binding_size.min(64 << 20);
     let chunk_rows = (limit / row_bytes).clamp(1, u64::from(h)) as u32;
     let pipeline = super::pipeline(ctx, "brdf_lut")?;
-    let layout = pipeline.get_bind_group_layout(0);
-    let pairs_buf = ctx
-        .device
-        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("lattice pairs"),
-            contents: bytemuck::cast_slice(&pairs),
-            usage: wgpu::BufferUsages::STORAGE,
-        });
+    let pairs_buf = super::storage(ctx, "lattice pairs", &pairs);
     let mut texels = Vec::with_capacity((w * h) as usize);
     let mut row0 = 0;
     while row0 < h {
@@ -110,50 +102,23 @@ pub fn brdf_lut(ctx: &GpuContext, plan: &LutPlan) -> Result<BrdfLut> {
             rows,
             pad: 0,
         };
-        let ubuf = ctx
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("lut params"),
-                contents: bytemuck::bytes_of(&params),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
+        let ubuf = super::uniform(ctx, "lut params", &params);
         let out_bytes = u64::from(rows) * row_bytes;
-        let out = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("lut rows"),
-            size: out_bytes,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
-        });
-        let bind = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("brdf_lut"),
-            layout: &layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: ubuf.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: pairs_buf.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: out.as_entire_binding(),
-                },
-            ],
-        });
+        let out = super::output(ctx, "lut rows", out_bytes);
         let mut encoder = ctx
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("lut") });
-        {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("brdf_lut"),
-                timestamp_writes: None,
-            });
-            pass.set_pipeline(&pipeline);
-            pass.set_bind_group(0, &bind, &[]);
-            pass.dispatch_workgroups(w.div_ceil(8), rows.div_ceil(8), 1);
-        }
+        super::dispatch(
+            ctx,
+            &mut encoder,
+            &pipeline,
+            &[
+                ubuf.as_entire_binding(),
+                pairs_buf.as_entire_binding(),
+                out.as_entire_binding(),
+            ],
+            (w.div_ceil(8), rows.div_ceil(8), 1),
+        );
         let bytes = super::submit_and_read(ctx, encoder, &out, out_bytes)?;
         texels.extend(bytemuck::pod_collect_to_vec::<u8, [f32; 2]>(&bytes));
         row0 += rows;

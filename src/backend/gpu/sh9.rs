@@ -6,7 +6,6 @@ use crate::backend::cpu::sh9::{combine, phi_integrals, RowSums};
 use crate::backend::gpu::GpuContext;
 use crate::texture::Equirect;
 use crate::Result;
-use wgpu::util::DeviceExt;
 
 /// Keep in sync: `Params` in shaders/sh9.wgsl (16 bytes).
 #[repr(C)]
@@ -50,14 +49,7 @@ pub fn sh9_exact(ctx: &GpuContext, probe: &Equirect) -> Result<[[f64; 3]; 9]> {
     let limit = ctx.limits.max_storage_buffer_binding_size.min(64 << 20);
     let chunk_rows = (limit / row_bytes).clamp(1, u64::from(h)) as u32;
     let pipeline = super::pipeline(ctx, "sh9")?;
-    let layout = pipeline.get_bind_group_layout(0);
-    let phi_buf = ctx
-        .device
-        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("phi integrals"),
-            contents: bytemuck::cast_slice(&phi),
-            usage: wgpu::BufferUsages::STORAGE,
-        });
+    let phi_buf = super::storage(ctx, "phi integrals", &phi);
     let mut rows: Vec<RowSums> = Vec::with_capacity(h as usize);
     let mut y0 = 0;
     while y0 < h {
@@ -66,67 +58,31 @@ pub fn sh9_exact(ctx: &GpuContext, probe: &Equirect) -> Result<[[f64; 3]; 9]> {
             .iter()
             .map(|t| [t[0], t[1], t[2], 0.0])
             .collect();
-        let probe_buf = ctx
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("probe rows"),
-                contents: bytemuck::cast_slice(&texels),
-                usage: wgpu::BufferUsages::STORAGE,
-            });
+        let probe_buf = super::storage(ctx, "probe rows", &texels);
         let params = Params {
             width: w,
             rows: n,
             pad0: 0,
             pad1: 0,
         };
-        let ubuf = ctx
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("sh9 params"),
-                contents: bytemuck::bytes_of(&params),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
+        let ubuf = super::uniform(ctx, "sh9 params", &params);
         let out_bytes = u64::from(n) * 18 * 4;
-        let out = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("row sums"),
-            size: out_bytes,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
-        });
-        let bind = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("sh9"),
-            layout: &layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: ubuf.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: probe_buf.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: phi_buf.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: out.as_entire_binding(),
-                },
-            ],
-        });
+        let out = super::output(ctx, "row sums", out_bytes);
         let mut encoder = ctx
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sh9") });
-        {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("sh9"),
-                timestamp_writes: None,
-            });
-            pass.set_pipeline(&pipeline);
-            pass.set_bind_group(0, &bind, &[]);
-            pass.dispatch_workgroups(n, 1, 1);
-        }
+        super::dispatch(
+            ctx,
+            &mut encoder,
+            &pipeline,
+            &[
+                ubuf.as_entire_binding(),
+                probe_buf.as_entire_binding(),
+                phi_buf.as_entire_binding(),
+                out.as_entire_binding(),
+            ],
+            (n, 1, 1),
+        );
         let bytes = super::submit_and_read(ctx, encoder, &out, out_bytes)?;
         let sums: Vec<f32> = bytemuck::pod_collect_to_vec(&bytes);
         for r in sums.chunks_exact(18) {

@@ -9,7 +9,6 @@ use crate::bake::fast::{tiles_per_side, FastLevel, FastPlan};
 use crate::bake::plan::SpecularLevel;
 use crate::texture::Cubemap;
 use crate::Result;
-use wgpu::util::DeviceExt;
 
 /// Keep in sync: `Params` in shaders/specular.wgsl (32 bytes, checked against naga's
 /// layout by the tests).
@@ -90,13 +89,7 @@ impl GpuSources {
                 "the source pyramid",
                 std::mem::size_of_val(&data[..]) as u64,
             )?;
-            let buf = ctx
-                .device
-                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("source level"),
-                    contents: bytemuck::cast_slice(&data),
-                    usage: wgpu::BufferUsages::STORAGE,
-                });
+            let buf = super::storage(ctx, "source level", &data);
             levels.push((set.size, buf));
         }
         let sun_data = texels(sun);
@@ -104,13 +97,7 @@ impl GpuSources {
             "the sparse set",
             std::mem::size_of_val(&sun_data[..]) as u64,
         )?;
-        let sun_buf = ctx
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("sparse set"),
-                contents: bytemuck::cast_slice(&sun_data),
-                usage: wgpu::BufferUsages::STORAGE,
-            });
+        let sun_buf = super::storage(ctx, "sparse set", &sun_data);
         let pipeline = super::pipeline(ctx, "specular")?;
         Ok(GpuSources {
             levels,
@@ -178,27 +165,9 @@ fn run_cube(
     let (tiles, runs) = tile_runs(sets, far_count);
     let face_bytes = u64::from(size) * u64::from(size) * 16;
     ctx.check_binding("one output face", face_bytes)?;
-    let tiles_buf = ctx
-        .device
-        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("tile runs"),
-            contents: bytemuck::cast_slice(&tiles),
-            usage: wgpu::BufferUsages::STORAGE,
-        });
-    let runs_buf = ctx
-        .device
-        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("runs"),
-            contents: bytemuck::cast_slice(&runs),
-            usage: wgpu::BufferUsages::STORAGE,
-        });
-    let out = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("faces"),
-        size: 6 * face_bytes,
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-        mapped_at_creation: false,
-    });
-    let layout = src.pipeline.get_bind_group_layout(0);
+    let tiles_buf = super::storage(ctx, "tile runs", &tiles);
+    let runs_buf = super::storage(ctx, "runs", &runs);
+    let out = super::output(ctx, "faces", 6 * face_bytes);
     let mut encoder = ctx
         .device
         .create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -216,62 +185,28 @@ fn run_cube(
             face,
             pad: 0,
         };
-        let ubuf = ctx
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("params"),
-                contents: bytemuck::bytes_of(&params),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
+        let ubuf = super::uniform(ctx, "params", &params);
         let face_out = wgpu::BufferBinding {
             buffer: &out,
             offset: u64::from(face) * face_bytes,
             size: std::num::NonZeroU64::new(face_bytes),
         };
-        let bind = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("specular"),
-            layout: &layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: ubuf.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: far.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: near.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: src.sun.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 4,
-                    resource: tiles_buf.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 5,
-                    resource: runs_buf.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 6,
-                    resource: wgpu::BindingResource::Buffer(face_out),
-                },
+        super::dispatch(
+            ctx,
+            &mut encoder,
+            &src.pipeline,
+            &[
+                ubuf.as_entire_binding(),
+                far.as_entire_binding(),
+                near.as_entire_binding(),
+                src.sun.as_entire_binding(),
+                tiles_buf.as_entire_binding(),
+                runs_buf.as_entire_binding(),
+                wgpu::BindingResource::Buffer(face_out),
             ],
-        });
-        {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("specular"),
-                timestamp_writes: None,
-            });
-            pass.set_pipeline(&src.pipeline);
-            pass.set_bind_group(0, &bind, &[]);
-            pass.dispatch_workgroups(tps, tps, 1);
-        }
-        keep.push((ubuf, bind));
+            (tps, tps, 1),
+        );
+        keep.push(ubuf);
     }
     let bytes = super::submit_and_read(ctx, encoder, &out, 6 * face_bytes)?;
     drop(keep);
