@@ -59,10 +59,11 @@ pub enum Command {
         /// Print a JSON summary (files, sizes, stage times, warnings) on stdout.
         #[arg(long)]
         json: bool,
-        /// Where to compute: auto (a Vulkan/Metal/DX12 adapter if one opens, else the CPU,
-        /// saying so in one line), cpu, or gpu (an error without an adapter).
-        #[arg(long, default_value = "auto")]
-        backend: String,
+        /// Where to compute: auto (the default: a hardware Vulkan/Metal/DX12 adapter if one
+        /// opens, else the CPU; given explicitly, or on a terminal, it says which and why in
+        /// one line), cpu, or gpu (an error without an adapter).
+        #[arg(long)]
+        backend: Option<String>,
         /// Build the LUTs instead of reusing them from the cache (IBLBAKE_CACHE_DIR, else
         /// $XDG_CACHE_HOME/iblbake, else ~/.cache/iblbake). Outputs are identical either way.
         #[arg(long)]
@@ -88,10 +89,11 @@ pub enum Command {
         /// Supercompress a .ktx2 output with zstd at this level (1..=22).
         #[arg(long, value_parser = clap::value_parser!(i32).range(1..=22))]
         zstd: Option<i32>,
-        /// Where to compute: auto (a hardware Vulkan/Metal/DX12 adapter if one opens,
-        /// else the CPU, saying so in one line), cpu, or gpu (an error without an adapter).
-        #[arg(long, default_value = "auto")]
-        backend: String,
+        /// Where to compute: auto (the default: a hardware Vulkan/Metal/DX12 adapter if one
+        /// opens, else the CPU; given explicitly, or on a terminal, it says which and why in
+        /// one line), cpu, or gpu (an error without an adapter).
+        #[arg(long)]
+        backend: Option<String>,
     },
     /// Measure time against error: sweep the fast path's knobs over the probes, time
     /// whole bakes (median of --runs after a warm-up) and compare every point with the

@@ -70,7 +70,10 @@ fn run(cli: Cli) -> Result<()> {
                     "invalid --irradiance-size {irradiance_size}: must be 1..={MAX_SIZE}"
                 );
             }
-            let choice: iblbake::backend::BackendChoice = backend.parse()?;
+            let announce =
+                backend.is_some() || std::io::IsTerminal::is_terminal(&std::io::stderr());
+            let choice: iblbake::backend::BackendChoice =
+                backend.as_deref().unwrap_or("auto").parse()?;
             let mut settings = BakeSettings {
                 face_size: size,
                 min_face,
@@ -88,7 +91,7 @@ fn run(cli: Cli) -> Result<()> {
                 backend: "cpu".into(),
             };
             check_output_folder(&output)?;
-            let gpu = open_backend(choice, settings.quality)?;
+            let gpu = open_backend(choice, settings.quality, announce)?;
             if let Some(ctx) = &gpu {
                 settings.backend = format!("gpu: {}", ctx.adapter);
             }
@@ -177,10 +180,14 @@ fn run(cli: Cli) -> Result<()> {
                 LutFormat::Rg32f => KtxFormat::Rg32f,
             };
             let plan = LutPlan::new(w, h, variant)?;
-            let choice: iblbake::backend::BackendChoice = backend.parse()?;
+            let announce =
+                backend.is_some() || std::io::IsTerminal::is_terminal(&std::io::stderr());
+            let choice: iblbake::backend::BackendChoice =
+                backend.as_deref().unwrap_or("auto").parse()?;
             let lut = match open_backend(
                 choice,
                 iblbake::bake::pipeline::Quality::Fast(iblbake::bake::fast::Preset::Default),
+                announce,
             )? {
                 Some(ctx) => iblbake::backend::gpu::brdf_lut::brdf_lut(&ctx, &plan)?,
                 None => iblbake::backend::cpu::brdf_lut::brdf_lut(&plan),
@@ -193,11 +200,14 @@ fn run(cli: Cli) -> Result<()> {
     }
 }
 
-/// Opens the GPU for `--backend`: `auto` falls back to the CPU with one info line,
-/// `gpu` fails. The reference quality always runs on the CPU (f64).
+/// Opens the GPU for `--backend`: `auto` falls back to the CPU, saying why in one info
+/// line when `announce` (the flag was given, or stderr is a terminal: a build system
+/// running the default sees nothing), `gpu` fails. The reference quality always runs on
+/// the CPU (f64).
 fn open_backend(
     choice: iblbake::backend::BackendChoice,
     quality: iblbake::bake::pipeline::Quality,
+    announce: bool,
 ) -> Result<Option<iblbake::backend::gpu::GpuContext>> {
     use iblbake::backend::BackendChoice;
     if choice == BackendChoice::Cpu {
@@ -215,15 +225,19 @@ fn open_backend(
         // A software rasteriser (lavapipe, WARP) is slower than the CPU backend itself:
         // `auto` takes only real GPUs; `gpu` takes whatever opens.
         Ok(ctx) if choice == BackendChoice::Auto && ctx.adapter.device_type == "Cpu" => {
-            eprintln!(
+            if announce {
+                eprintln!(
                 "iblbake: info: baking on the CPU: the only GPU adapter, {}, is a software rasteriser (use --backend gpu to force it)",
                 ctx.adapter.name
             );
+            }
             Ok(None)
         }
         Ok(ctx) => Ok(Some(ctx)),
         Err(e) if choice == BackendChoice::Auto => {
-            eprintln!("iblbake: info: baking on the CPU: {e}");
+            if announce {
+                eprintln!("iblbake: info: baking on the CPU: {e}");
+            }
             Ok(None)
         }
         Err(e) => Err(e.into()),
