@@ -247,6 +247,65 @@ fn gpu_sh9_agrees_with_cpu_and_is_deterministic() {
     }
 }
 
+/// Level 0 and the source: f32 footprint polygons relative to their first vertex; the
+/// probe-texel boundaries move by lavapipe's atan2 error (3.3e-6 rad) against f64, which
+/// changes an overlap's area by that over the texel's width, times the contrast across
+/// the boundary.
+const RESAMPLE_BARS: (f64, f64) = (1e-5, 1e-3);
+
+#[test]
+fn gpu_level0_and_source_agree_with_cpu() {
+    use iblbake::bake::fast::AreaRule;
+    let Some(ctx) = gpu_or_skip("gpu_level0_and_source_agree_with_cpu") else {
+        return;
+    };
+    for name in ["pmndrs_apartment.exr", "blender_sunset.hdr"] {
+        let mut probe = iblbake::io::read_probe(&crate::util::testdata(name)).unwrap();
+        iblbake::bake::probe::prepare(&mut probe, std::path::Path::new(name), false).unwrap();
+        let plan = SpecularPlan::new(64, 8, RoughnessMapping::Linear).unwrap();
+        let fast = FastPlan::new(&plan, Preset::Default);
+        let (sparse, _) = cpu::split_sun(&probe, &fast);
+        for segments in [1, 2] {
+            let rule = AreaRule {
+                segments,
+                density: 4,
+            };
+            let (want_full, want_rest) = iblbake::backend::cpu::resample::area_resample_masked(
+                &probe,
+                64,
+                Some(&sparse),
+                rule,
+            );
+            let (got_full, got_rest) = iblbake::backend::gpu::resample::area_resample_masked(
+                ctx,
+                &probe,
+                64,
+                Some(&sparse),
+                rule,
+            )
+            .unwrap();
+            for (what, g, w) in [
+                ("level 0", &got_full, &want_full),
+                (
+                    "source",
+                    got_rest.as_ref().unwrap(),
+                    want_rest.as_ref().unwrap(),
+                ),
+            ] {
+                let (mean, p999) = rel_diffs(g, w);
+                println!(
+                    "| {name} | {what}, {segments} chords | {mean:.2e} | {p999:.2e} | {:.0e} / {:.0e} |",
+                    RESAMPLE_BARS.0, RESAMPLE_BARS.1
+                );
+                assert!(
+                    mean <= RESAMPLE_BARS.0 && p999 <= RESAMPLE_BARS.1,
+                    "{name} {what} {segments}: mean {mean:e} p99.9 {p999:e}"
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn every_shader_validates_and_its_structs_match_the_rust_ones() {
     for stage in iblbake::backend::gpu::STAGES {
@@ -283,6 +342,10 @@ fn every_shader_validates_and_its_structs_match_the_rust_ones() {
                 use iblbake::backend::gpu::brdf_lut;
                 assert_eq!(size_of("Params"), std::mem::size_of::<brdf_lut::Params>());
                 assert_eq!(size_of("Pair"), std::mem::size_of::<brdf_lut::Pair>());
+            }
+            "resample" => {
+                use iblbake::backend::gpu::resample;
+                assert_eq!(size_of("Params"), std::mem::size_of::<resample::Params>());
             }
             _ => panic!("{stage}: no struct check"),
         }
@@ -354,7 +417,7 @@ fn cli_gpu_bake_matches_the_cpu_bake() {
             .zip(&b)
             .map(|(x, y)| (x - y).abs() / x.abs().max(1e-3))
             .fold(0.0f32, f32::max);
-        // Level 0 is computed on the CPU for both; the rest agree as in the table above.
+        // Every stage agrees as in the tables above; 1e-3 covers level 0 at sharp edges.
         assert!(worst < 1e-3, "{file}: worst relative difference {worst}");
         let bytes = std::fs::read(gpu_dir.join(file)).unwrap();
         let text = String::from_utf8_lossy(&bytes);
@@ -363,6 +426,26 @@ fn cli_gpu_bake_matches_the_cpu_bake() {
             "{file}: no backend metadata"
         );
     }
+    // `lut --backend gpu` records its adapter too.
+    let lut = dir.join("lut.ktx2");
+    let o = crate::util::iblbake(
+        &[
+            "lut",
+            "--size",
+            "16",
+            "--backend",
+            "gpu",
+            "-o",
+            lut.to_str().unwrap(),
+        ],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&std::fs::read(&lut).unwrap()).into_owned();
+    assert!(
+        text.contains("iblbake.backend") && text.contains("gpu: "),
+        "lut: no backend metadata"
+    );
 }
 
 #[test]

@@ -184,15 +184,22 @@ fn run(cli: Cli) -> Result<()> {
                 backend.is_some() || std::io::IsTerminal::is_terminal(&std::io::stderr());
             let choice: iblbake::backend::BackendChoice =
                 backend.as_deref().unwrap_or("auto").parse()?;
-            let lut = match open_backend(
+            let (lut, computed_on) = match open_backend(
                 choice,
                 iblbake::bake::pipeline::Quality::Fast(iblbake::bake::fast::Preset::Default),
                 announce,
             )? {
-                Some(ctx) => iblbake::backend::gpu::brdf_lut::brdf_lut(&ctx, &plan)?,
-                None => iblbake::backend::cpu::brdf_lut::brdf_lut(&plan),
+                Some(ctx) => (
+                    iblbake::backend::gpu::brdf_lut::brdf_lut(&ctx, &plan)?,
+                    format!("gpu: {}", ctx.adapter),
+                ),
+                None => (
+                    iblbake::backend::cpu::brdf_lut::brdf_lut(&plan),
+                    "cpu".into(),
+                ),
             };
-            let metadata = iblbake::bake::metadata::lut_metadata(&plan, format.name());
+            let mut metadata = iblbake::bake::metadata::lut_metadata(&plan, format.name());
+            metadata.insert("iblbake.backend".into(), computed_on);
             iblbake::io::write_lut(&output, &lut, &metadata, format, zstd)
                 .with_context(|| format!("writing the {variant} LUT"))?;
             Ok(())

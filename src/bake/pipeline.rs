@@ -292,8 +292,16 @@ pub fn compute(
             } else {
                 fast.source_size
             };
-            let (level0, rest) =
-                reference::area_resample_masked(probe, top, Some(&sparse), fast.area);
+            let (level0, rest) = match gpu {
+                Some(ctx) => crate::backend::gpu::resample::area_resample_masked(
+                    ctx,
+                    probe,
+                    top,
+                    Some(&sparse),
+                    fast.area,
+                )?,
+                None => reference::area_resample_masked(probe, top, Some(&sparse), fast.area),
+            };
             let pyramid = specular::SourcePyramid::from_cube(
                 &rest.unwrap_or_else(|| Cubemap::new(top)),
                 fast.source_size,

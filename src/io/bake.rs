@@ -149,7 +149,9 @@ pub fn write_bake(
     }
     for lut in &products.luts {
         let plan = LutPlan::new(lut.width, lut.height, lut.variant)?;
-        let meta = lut_metadata(&plan, "rg16f");
+        let mut meta = lut_metadata(&plan, "rg16f");
+        // The bake's LUTs always come from the CPU kernel (or its cache).
+        meta.insert("iblbake.backend".into(), "cpu".into());
         for ext in ["png", "ktx2"] {
             let name = format!("brdf_{}.{ext}", lut.variant.name());
             let bytes = crate::io::write_lut(&dir.join(&name), lut, &meta, KtxFormat::Rg16f, None)?;

@@ -2,6 +2,7 @@
 
 pub mod brdf_lut;
 pub mod reference;
+pub mod resample;
 pub mod sh9;
 pub mod specular;
 

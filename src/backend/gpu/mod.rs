@@ -9,6 +9,7 @@
 //! sequential sum per invocation instead of 8 lanes), so they agree to f32 rounding.
 
 pub mod brdf_lut;
+pub mod resample;
 pub mod sh9;
 pub mod specular;
 
@@ -135,13 +136,14 @@ pub fn shader_source(stage: &str) -> Option<String> {
         "specular" => include_str!("../../../shaders/specular.wgsl"),
         "sh9" => include_str!("../../../shaders/sh9.wgsl"),
         "brdf_lut" => include_str!("../../../shaders/brdf_lut.wgsl"),
+        "resample" => include_str!("../../../shaders/resample.wgsl"),
         _ => return None,
     };
     Some(format!("{common}\n{body}"))
 }
 
 /// Every stage with a shader.
-pub const STAGES: [&str; 3] = ["specular", "sh9", "brdf_lut"];
+pub const STAGES: [&str; 4] = ["specular", "sh9", "brdf_lut", "resample"];
 
 /// The compute pipeline of a stage (entry point `main`, layout from the shader).
 pub(crate) fn pipeline(ctx: &GpuContext, stage: &str) -> Result<wgpu::ComputePipeline> {

@@ -1,0 +1,375 @@
+//! Level 0 and the fast path's source: the box (area) resample of the probe over each
+//! cube texel's footprint (`shaders/resample.wgsl` is the GPU twin). Derivation in
+//! docs/architecture.md, "Level 0: the footprint polygon".
+#![allow(
+    clippy::needless_range_loop,
+    reason = "per-channel loops mirror the WGSL kernel"
+)]
+
+use crate::bake::fast::AreaRule;
+use crate::math::direction::{direction_to_equirect_texel, CubeFace, EquirectLocator};
+use crate::math::polygon::Polygon;
+use crate::math::solid_angle::face_area_integral;
+use crate::texture::{Cubemap, Equirect};
+use rayon::prelude::*;
+use std::f64::consts::PI;
+
+/// Level 0: the box (area) resample of the probe over each cube texel's footprint,
+/// by [`AreaRule::DEFAULT`].
+#[must_use]
+pub fn area_resample(probe: &Equirect, size: u32) -> Cubemap {
+    area_resample_masked(probe, size, None, AreaRule::DEFAULT).0
+}
+
+/// |z| beyond which a texel is integrated by sub-cells (phi degenerates at the poles).
+const POLAR_Z: f64 = 0.995;
+
+/// The texel's footprint in (phi - phi0, z - z0), clipped against the probe's texel
+/// grid: calls `add(probe texel index, solid angle)` per overlapped texel. `None` (and
+/// no call) where the polygon is not used.
+fn polygon_overlaps<const N: usize>(
+    probe: &Equirect,
+    corners: [(f64, f64); 4],
+    face: CubeFace,
+    segments: u32,
+    row_cos: &[f64],
+    mut add: impl FnMut(usize, f64),
+) -> Option<()> {
+    let (w, h) = (probe.width, probe.height);
+    let k = segments.clamp(1, 16) as usize;
+    let mut pts = [(0.0f64, 0.0f64); 64];
+    let (mut phi0, mut z0) = (0.0, 0.0);
+    for e in 0..4 {
+        let (a, b) = (corners[e], corners[(e + 1) % 4]);
+        for s in 0..k {
+            let t = s as f64 / k as f64;
+            let d = face.direction(a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1));
+            let z = d.y / d.length();
+            if z.abs() > POLAR_Z {
+                return None;
+            }
+            let mut phi = d.z.atan2(d.x);
+            if e == 0 && s == 0 {
+                (phi0, z0) = (phi, z);
+            }
+            // Unwrap across phi = +-pi.
+            if phi - phi0 > PI {
+                phi -= 2.0 * PI;
+            } else if phi - phi0 < -PI {
+                phi += 2.0 * PI;
+            }
+            pts[e * k + s] = (phi - phi0, z - z0);
+        }
+    }
+    let poly = Polygon::<N>::new(&pts[..4 * k]);
+    let (mut p_lo, mut p_hi, mut z_lo, mut z_hi) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for &(p, z) in &poly.v[..poly.n] {
+        (p_lo, p_hi, z_lo, z_hi) = (p_lo.min(p), p_hi.max(p), z_lo.min(z), z_hi.max(z));
+    }
+    if p_hi - p_lo > 0.5 * PI {
+        return None;
+    }
+    let col_of = |p: f64| ((p + phi0 + PI) / (2.0 * PI) * f64::from(w)).floor() as i64;
+    let row_of = |z: f64| {
+        let y = ((z + z0).clamp(-1.0, 1.0).acos() / PI * f64::from(h)).floor() as i64;
+        y.clamp(0, i64::from(h) - 1)
+    };
+    let (c0, c1) = (col_of(p_lo), col_of(p_hi));
+    let (r0, r1) = (row_of(z_hi), row_of(z_lo));
+    let col_phi = |c: i64| 2.0 * PI * c as f64 / f64::from(w) - PI - phi0;
+    // Peel the polygon column by column (left to right), each column row by row
+    // (top to bottom, z decreasing): one split per boundary.
+    let (mut rest, mut strip, mut right) = (poly, Polygon::<N>::empty(), Polygon::<N>::empty());
+    let (mut col, mut cell, mut below) = (
+        Polygon::<N>::empty(),
+        Polygon::<N>::empty(),
+        Polygon::<N>::empty(),
+    );
+    for c in c0..=c1 {
+        rest.split_into(0, col_phi(c + 1), &mut strip, &mut right);
+        std::mem::swap(&mut rest, &mut right);
+        if strip.n < 3 {
+            continue;
+        }
+        let x = c.rem_euclid(i64::from(w)) as usize;
+        std::mem::swap(&mut col, &mut strip);
+        for r in r0..=r1 {
+            // Row r spans z in [cos(pi (r + 1) / h), cos(pi r / h)].
+            col.split_into(1, row_cos[r as usize + 1] - z0, &mut below, &mut cell);
+            std::mem::swap(&mut col, &mut below);
+            let area = cell.area();
+            if area > 0.0 {
+                add(r as usize * w as usize + x, area);
+            }
+            if col.n < 3 {
+                break;
+            }
+        }
+    }
+    Some(())
+}
+
+/// [`area_resample`], and in the same pass (same overlaps, same lookups) the resample
+/// of the probe with the texels flagged in `sparse` taken as black, for the fast path's
+/// source. The second cube is `None` without a mask.
+///
+/// Each cube texel's footprint is a polygon in (phi, z = cos theta), where solid angle
+/// is area and the probe's texels are rectangles: clipped against them it gives every
+/// overlap's solid angle, exact up to the edges' chords; the sum is normalised by its
+/// own total, so a constant probe is reproduced exactly. Near the poles (and with
+/// `segments` 0) the texel is split into s x s sub-cells with exact solid angles, each
+/// looked up at its centre.
+#[must_use]
+pub fn area_resample_masked(
+    probe: &Equirect,
+    size: u32,
+    sparse: Option<&[bool]>,
+    rule: AreaRule,
+) -> (Cubemap, Option<Cubemap>) {
+    let both = resample_texels(probe, size, sparse, rule, None);
+    let full = Cubemap {
+        size,
+        texels: both.iter().map(|b| b.0).collect(),
+    };
+    let rest = sparse.map(|_| Cubemap {
+        size,
+        texels: both.iter().map(|b| b.1).collect(),
+    });
+    (full, rest)
+}
+
+/// [`area_resample_masked`] at the texels `which` (indices face-major, row-major) only,
+/// in their order: (with, without the sparse set). The GPU backend hands the texels its
+/// kernel leaves (the polar ones) to this.
+#[must_use]
+pub fn area_resample_at(
+    probe: &Equirect,
+    size: u32,
+    sparse: Option<&[bool]>,
+    rule: AreaRule,
+    which: &[u32],
+) -> Vec<([f32; 3], [f32; 3])> {
+    resample_texels(probe, size, sparse, rule, Some(which))
+}
+
+fn resample_texels(
+    probe: &Equirect,
+    size: u32,
+    sparse: Option<&[bool]>,
+    rule: AreaRule,
+    which: Option<&[u32]>,
+) -> Vec<([f32; 3], [f32; 3])> {
+    let s = (rule.density.max(1) * probe.width)
+        .div_ceil(4 * size)
+        .clamp(2, 64);
+    let cells = size * s;
+    let n = f64::from(cells);
+    // The sub-cells' exact solid angles are the same on all six faces, differences of the
+    // face's area integral F at the grid's nodes; F is odd in each coordinate, so one
+    // quadrant of nodes is tabulated once (up to 4M nodes, 32 MiB; beyond that each cell
+    // computes its own). Only the polar texels use them.
+    let coord = |k: u32| 2.0 * f64::from(k) / n - 1.0;
+    let half = cells / 2;
+    let quadrant: Vec<f64> = if rule.segments == 0
+        && cells.is_multiple_of(2)
+        && u64::from(half + 1).pow(2) <= 1 << 22
+    {
+        (0..(half + 1) * (half + 1))
+            .into_par_iter()
+            .map(|k| face_area_integral(coord(half + k % (half + 1)), coord(half + k / (half + 1))))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let node = |k: u32, l: u32| -> f64 {
+        if quadrant.is_empty() {
+            return face_area_integral(coord(k), coord(l));
+        }
+        let (m, sm) = if k >= half {
+            (k - half, 1.0)
+        } else {
+            (half - k, -1.0)
+        };
+        let (q, sq) = if l >= half {
+            (l - half, 1.0)
+        } else {
+            (half - l, -1.0)
+        };
+        sm * sq * quadrant[(q * (half + 1) + m) as usize]
+    };
+    let row_cos: Vec<f64> = (0..=probe.height)
+        .map(|r| (PI * f64::from(r) / f64::from(probe.height)).cos())
+        .collect();
+    let locator = EquirectLocator::new(probe.width, probe.height);
+    let texel = |k: u32| {
+        let face = CubeFace::from_index((k / (size * size)) as usize).unwrap_or(CubeFace::PosX);
+        let (i, j) = (k % size, (k / size) % size);
+        let mut acc = [0.0f64; 3];
+        let mut rest = [0.0f64; 3];
+        let mut total = 0.0;
+        let mut add = |idx: usize, dw: f64| {
+            let t = probe.texels[idx];
+            let keep = sparse.is_none_or(|m| !m[idx]);
+            for c in 0..3 {
+                let v = f64::from(t[c]) * dw;
+                acc[c] += v;
+                if keep {
+                    rest[c] += v;
+                }
+            }
+            total += dw;
+        };
+        let tc = |k: u32| 2.0 * f64::from(k) / f64::from(size) - 1.0;
+        let corners = [
+            (tc(i), tc(j)),
+            (tc(i + 1), tc(j)),
+            (tc(i + 1), tc(j + 1)),
+            (tc(i), tc(j + 1)),
+        ];
+        let done = match rule.segments {
+            0 => None,
+            1 | 2 => {
+                polygon_overlaps::<16>(probe, corners, face, rule.segments, &row_cos, &mut add)
+            }
+            _ => polygon_overlaps::<80>(probe, corners, face, rule.segments, &row_cos, &mut add),
+        };
+        if done.is_some() {
+            return (
+                acc.map(|v| (v / total) as f32),
+                rest.map(|v| (v / total) as f32),
+            );
+        }
+        // The texel's (s + 1)^2 nodes of F, fetched once.
+        let s1 = (s + 1) as usize;
+        let mut f = vec![0.0f64; s1 * s1];
+        for b in 0..=s {
+            for a in 0..=s {
+                f[b as usize * s1 + a as usize] = node(i * s + a, j * s + b);
+            }
+        }
+        // Neighbouring sub-cells fall in the same or a neighbouring probe texel: each
+        // lookup starts from the last one, in serpentine order.
+        let mut guess = None;
+        for sj in 0..s {
+            for step in 0..s {
+                let si = if sj % 2 == 0 { step } else { s - 1 - step };
+                let (ci, cj) = (i * s + si, j * s + sj);
+                let (a, b) = (si as usize, sj as usize);
+                let dw = f[(b + 1) * s1 + a + 1] - f[(b + 1) * s1 + a] - f[b * s1 + a + 1]
+                    + f[b * s1 + a];
+                let d = face.direction(
+                    0.5 * (coord(ci) + coord(ci + 1)),
+                    0.5 * (coord(cj) + coord(cj + 1)),
+                );
+                let (x, y) = match guess {
+                    Some(g) => locator.locate(d, g),
+                    None => direction_to_equirect_texel(d.normalize(), probe.width, probe.height),
+                };
+                guess = Some((x, y));
+                add((y * probe.width + x) as usize, dw);
+            }
+        }
+        (
+            acc.map(|v| (v / total) as f32),
+            rest.map(|v| (v / total) as f32),
+        )
+    };
+    match which {
+        None => (0..6 * size * size).into_par_iter().map(texel).collect(),
+        Some(ks) => ks.par_iter().map(|&k| texel(k)).collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::sequence::SplitMix64;
+
+    fn random_probe(w: u32, h: u32, seed: u64) -> Equirect {
+        let mut rng = SplitMix64::new(seed);
+        Equirect {
+            width: w,
+            height: h,
+            source_channels: 3,
+            // Heavy-tailed: most texels dim, a few 1000x brighter (edges that matter).
+            texels: (0..w * h)
+                .map(|_| {
+                    let v = rng.next_f64();
+                    let l = if v > 0.97 { 1000.0 * v } else { v } as f32;
+                    [l, 0.5 * l, 1.0]
+                })
+                .collect(),
+        }
+    }
+
+    fn rel_rmse(a: &Cubemap, b: &Cubemap) -> f64 {
+        crate::compare::cube_error(a, b).rel_rmse
+    }
+
+    /// The footprint polygon converges to the same integral as ever finer sub-cells, an
+    /// independent method (no shared code beyond the probe lookup).
+    #[test]
+    fn footprint_polygon_agrees_with_fine_sub_cells() {
+        for (w, size) in [(64, 16), (128, 32), (32, 8)] {
+            let probe = random_probe(w, w / 2, u64::from(w));
+            let sub = |density| {
+                area_resample_masked(
+                    &probe,
+                    size,
+                    None,
+                    AreaRule {
+                        segments: 0,
+                        density,
+                    },
+                )
+                .0
+            };
+            let poly = |segments| {
+                area_resample_masked(
+                    &probe,
+                    size,
+                    None,
+                    AreaRule {
+                        segments,
+                        density: 64,
+                    },
+                )
+                .0
+            };
+            let fine = poly(16);
+            // Sub-cells converge (as ~1/s) to the polygon's integral ...
+            let e_sub: Vec<f64> = [16, 32, 64]
+                .iter()
+                .map(|&d| rel_rmse(&sub(d), &fine))
+                .collect();
+            // ... and the polygon converges as 1/segments^2.
+            let e_poly: Vec<f64> = [2, 8].iter().map(|&k| rel_rmse(&poly(k), &fine)).collect();
+            let e_sub4 = rel_rmse(&sub(4), &fine);
+            println!("w={w} size={size}: sub-cells 16/32/64 {e_sub:?}, polygon 2/8 {e_poly:?}, sub-cells 4 {e_sub4:.2e}");
+            assert!(
+                e_sub[2] < e_sub[1] && e_sub[1] < e_sub[0] && e_sub[2] < 1.5e-2,
+                "w={w}: {e_sub:?}"
+            );
+            assert!(
+                e_poly[1] < 1e-3 && e_poly[0] < 0.1 * e_sub4,
+                "w={w}: {e_poly:?} vs {e_sub4}"
+            );
+        }
+    }
+
+    #[test]
+    fn footprint_polygon_reproduces_a_constant() {
+        let probe = Equirect {
+            width: 64,
+            height: 32,
+            source_channels: 3,
+            texels: vec![[2.5, 1.0, 0.125]; 64 * 32],
+        };
+        let c = area_resample(&probe, 16);
+        for t in &c.texels {
+            for (v, want) in t.iter().zip([2.5f32, 1.0, 0.125]) {
+                assert!((v - want).abs() <= 1e-6 * want, "{v} vs {want}");
+            }
+        }
+    }
+}
