@@ -70,10 +70,6 @@ fn run(cli: Cli) -> Result<()> {
                     "invalid --irradiance-size {irradiance_size}: must be 1..={MAX_SIZE}"
                 );
             }
-            let announce =
-                backend.is_some() || std::io::IsTerminal::is_terminal(&std::io::stderr());
-            let choice: iblbake::backend::BackendChoice =
-                backend.as_deref().unwrap_or("auto").parse()?;
             let mut settings = BakeSettings {
                 face_size: size,
                 min_face,
@@ -91,7 +87,7 @@ fn run(cli: Cli) -> Result<()> {
                 backend: "cpu".into(),
             };
             check_output_folder(&output)?;
-            let gpu = open_backend(choice, settings.quality, announce)?;
+            let gpu = open_backend(backend.as_deref(), settings.quality)?;
             if let Some(ctx) = &gpu {
                 settings.backend = format!("gpu: {}", ctx.adapter);
             }
@@ -180,14 +176,9 @@ fn run(cli: Cli) -> Result<()> {
                 LutFormat::Rg32f => KtxFormat::Rg32f,
             };
             let plan = LutPlan::new(w, h, variant)?;
-            let announce =
-                backend.is_some() || std::io::IsTerminal::is_terminal(&std::io::stderr());
-            let choice: iblbake::backend::BackendChoice =
-                backend.as_deref().unwrap_or("auto").parse()?;
             let (lut, computed_on) = match open_backend(
-                choice,
+                backend.as_deref(),
                 iblbake::bake::pipeline::Quality::Fast(iblbake::bake::fast::Preset::Default),
-                announce,
             )? {
                 Some(ctx) => (
                     iblbake::backend::gpu::brdf_lut::brdf_lut(&ctx, &plan)?,
@@ -207,16 +198,17 @@ fn run(cli: Cli) -> Result<()> {
     }
 }
 
-/// Opens the GPU for `--backend`: `auto` falls back to the CPU, saying why in one info
-/// line when `announce` (the flag was given, or stderr is a terminal: a build system
-/// running the default sees nothing), `gpu` fails. The reference quality always runs on
-/// the CPU (f64).
+/// Opens the GPU for `--backend` (`flag`; `None` when not given, which means auto):
+/// `auto` falls back to the CPU, saying why in one info line when the flag was given or
+/// stderr is a terminal (a build system running the default sees nothing), `gpu`
+/// fails. The reference quality always runs on the CPU (f64).
 fn open_backend(
-    choice: iblbake::backend::BackendChoice,
+    flag: Option<&str>,
     quality: iblbake::bake::pipeline::Quality,
-    announce: bool,
 ) -> Result<Option<iblbake::backend::gpu::GpuContext>> {
     use iblbake::backend::BackendChoice;
+    let choice: BackendChoice = flag.unwrap_or("auto").parse()?;
+    let announce = flag.is_some() || std::io::IsTerminal::is_terminal(&std::io::stderr());
     if choice == BackendChoice::Cpu {
         return Ok(None);
     }

@@ -162,6 +162,20 @@ pub fn source_index(face: usize, i: u32, j: u32, n: u32) -> usize {
     face * (n as usize) * (n as usize) + (spread(i) | (spread(j) << 1)) as usize
 }
 
+/// The maximal runs [start, end) of consecutive values in a sorted index list (a tile's
+/// near set: in the Morton layout each run's children are one contiguous range).
+#[must_use]
+pub fn index_runs(sorted: &[u32]) -> Vec<[u32; 2]> {
+    let mut runs: Vec<[u32; 2]> = Vec::new();
+    for &c in sorted {
+        match runs.last_mut() {
+            Some(r) if r[1] == c => r[1] = c + 1,
+            _ => runs.push([c, c + 1]),
+        }
+    }
+    runs
+}
+
 /// Number of output tiles per face side of a level of face size `size`.
 #[must_use]
 pub fn tiles_per_side(size: u32) -> u32 {

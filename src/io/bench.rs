@@ -615,6 +615,11 @@ fn pct(v: f64) -> String {
     }
 }
 
+/// A stage's median in a summary table ("-" when the row has no such stage).
+fn stage_cell(r: &Row, key: &str) -> String {
+    r.stages.get(key).map_or("-".into(), |v| format!("{v:.3}"))
+}
+
 /// summary.md.
 #[must_use]
 pub fn summary(cfg: &BenchConfig, report: &BenchReport) -> String {
@@ -677,7 +682,7 @@ pub fn summary(cfg: &BenchConfig, report: &BenchReport) -> String {
         r.point.preset.is_some() && r.case.role == CaseRole::Sweep && r.backend == "cpu"
     }) {
         let e = r.errors.as_ref();
-        let st = |k: &str| r.stages.get(k).map_or("-".into(), |v| format!("{v:.3}"));
+        let st = |k: &str| stage_cell(r, k);
         let _ = writeln!(
             s,
             "| {} | {} | {:.3} s | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
@@ -714,6 +719,12 @@ pub fn summary(cfg: &BenchConfig, report: &BenchReport) -> String {
                 || (r.point.preset == Some(Preset::Default) && r.backend == "cpu")
         })
         .collect();
+    // The face series' probe: its 256 row is the sweep's default on the same probe.
+    let face_source = report
+        .rows
+        .iter()
+        .find(|x| x.case.role == CaseRole::ScaleFace)
+        .map(|x| &x.case.source);
     if report.rows.iter().any(|r| r.case.role != CaseRole::Sweep) {
         let _ = writeln!(s, "\n## Scaling, default preset\n");
         for (title, role, key) in [
@@ -730,12 +741,7 @@ pub fn summary(cfg: &BenchConfig, report: &BenchReport) -> String {
                         || (role == CaseRole::ScaleFace
                             && r.case.role == CaseRole::Sweep
                             && r.case.width == TARGET_WIDTH
-                            && r.case.source
-                                == report
-                                    .rows
-                                    .iter()
-                                    .find(|x| x.case.role == CaseRole::ScaleFace)
-                                    .map_or(PathBuf::new(), |x| x.case.source.clone()))
+                            && Some(&r.case.source) == face_source)
                 })
                 .collect();
             rows.sort_by_key(|r| (r.case.face, r.case.width));
@@ -779,7 +785,7 @@ pub fn summary(cfg: &BenchConfig, report: &BenchReport) -> String {
                     && r.point.name == g.point.name
             });
             for r in cpu.into_iter().chain([g]) {
-                let st = |k: &str| r.stages.get(k).map_or("-".into(), |v| format!("{v:.3}"));
+                let st = |k: &str| stage_cell(r, k);
                 let _ = writeln!(
                     s,
                     "| {} | {} | {:.3} s | {} | {} | {} | {} | {} | {} | {} |",
@@ -807,7 +813,7 @@ pub fn summary(cfg: &BenchConfig, report: &BenchReport) -> String {
         let _ = writeln!(s, "| case | binary | total | decode | level0+pyramid | mip1 | mip2 | irradiance | write |");
         let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
         for r in procs {
-            let st = |k: &str| r.stages.get(k).map_or("-".into(), |v| format!("{v:.3}"));
+            let st = |k: &str| stage_cell(r, k);
             let _ = writeln!(
                 s,
                 "| {} | {} | {:.3} s | {} | {} | {} | {} | {} | {} |",

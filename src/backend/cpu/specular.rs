@@ -12,7 +12,9 @@
 )]
 
 use crate::backend::cpu::reference::area_resample_masked;
-use crate::bake::fast::{source_index, tiles_per_side, AreaRule, FastLevel, FastPlan, TILE};
+use crate::bake::fast::{
+    index_runs, source_index, tiles_per_side, AreaRule, FastLevel, FastPlan, TILE,
+};
 use crate::bake::plan::SpecularLevel;
 use crate::math::direction::{cube_texel_direction, equirect_texel_direction, CubeFace};
 use crate::math::solid_angle::{cube_texel_solid_angle, equirect_texel_solid_angle};
@@ -127,12 +129,30 @@ impl SourcePyramid {
         &self.levels
     }
 
+    /// Index into [`SourcePyramid::levels`] of the level of face size `size` (clamped to
+    /// the sizes kept); the GPU's resident copy is in the same order.
+    #[must_use]
+    pub fn level_index(&self, size: u32) -> usize {
+        let top = self.levels[0].size;
+        let k = (top / size.clamp(8, top)).trailing_zeros() as usize;
+        k.min(self.levels.len() - 1)
+    }
+
     /// The level of face size `size`.
     #[must_use]
     pub fn level(&self, size: u32) -> &SourceSet {
-        let top = self.levels[0].size;
-        let k = (top / size.clamp(8, top)).trailing_zeros() as usize;
-        &self.levels[k.min(self.levels.len() - 1)]
+        &self.levels[self.level_index(size)]
+    }
+
+    /// Near-level texels per far-level texel of a mip's split (f^2), from the sizes the
+    /// pyramid actually holds.
+    #[must_use]
+    pub fn children(&self, fast: &FastLevel) -> u32 {
+        let (near, far) = (
+            self.level(fast.near_size).size,
+            self.level(fast.far_size).size,
+        );
+        (near / far.max(1)).max(1).pow(2)
     }
 }
 
@@ -358,22 +378,20 @@ pub fn prefilter_level(
 ) -> Cubemap {
     let near = pyramid.level(fast.near_size);
     let far = pyramid.level(fast.far_size);
-    let children = ((near.size / far.size.max(1)).max(1) as usize).pow(2);
+    let children = pyramid.children(fast) as usize;
     let sets = fast.tile_near_sets(level.size);
     let a2 = (level.alpha * level.alpha) as f32;
     cube_from_tiles(level.size, |tile, dirs| {
         // Far: every coarse texel outside the tile's near set. Near: the children of the
         // coarse texels in it, which are consecutive runs in the Morton layout.
         let mut mask = vec![1.0f32; far.len()];
-        let mut runs: Vec<(usize, usize)> = Vec::new();
         for &c in &sets[tile] {
-            let c = c as usize;
-            mask[c] = 0.0;
-            match runs.last_mut() {
-                Some(r) if r.1 == c * children => r.1 = (c + 1) * children,
-                _ => runs.push((c * children, (c + 1) * children)),
-            }
+            mask[c as usize] = 0.0;
         }
+        let runs: Vec<(usize, usize)> = index_runs(&sets[tile])
+            .iter()
+            .map(|r| (r[0] as usize * children, r[1] as usize * children))
+            .collect();
         let far_mask = (sets[tile].len() < far.len()).then_some(&mask[..]);
         dirs.iter()
             .map(|&r| {

@@ -242,38 +242,66 @@ pub(crate) fn dispatch(
 /// and returns them.
 pub(crate) fn submit_and_read(
     ctx: &GpuContext,
-    mut encoder: wgpu::CommandEncoder,
+    encoder: wgpu::CommandEncoder,
     src: &wgpu::Buffer,
     bytes: u64,
 ) -> Result<Vec<u8>> {
-    let readback = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("readback"),
-        size: bytes,
-        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
-    encoder.copy_buffer_to_buffer(src, 0, &readback, 0, bytes);
+    Ok(submit_and_read_all(ctx, encoder, &[(src, bytes)])?.remove(0))
+}
+
+/// [`submit_and_read`] for several buffers: one submission, one wait.
+pub(crate) fn submit_and_read_all(
+    ctx: &GpuContext,
+    mut encoder: wgpu::CommandEncoder,
+    sources: &[(&wgpu::Buffer, u64)],
+) -> Result<Vec<Vec<u8>>> {
+    let readbacks: Vec<wgpu::Buffer> = sources
+        .iter()
+        .map(|&(src, bytes)| {
+            let readback = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("readback"),
+                size: bytes,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            encoder.copy_buffer_to_buffer(src, 0, &readback, 0, bytes);
+            readback
+        })
+        .collect();
     ctx.queue.submit([encoder.finish()]);
-    let slice = readback.slice(..);
     let (tx, rx) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
+    for readback in &readbacks {
+        let tx = tx.clone();
+        readback.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+    }
+    drop(tx);
     ctx.device
         .poll(wgpu::PollType::wait_indefinitely())
         .map_err(|e| Error::Gpu {
             reason: format!("waiting for the device: {e}"),
         })?;
-    if !matches!(rx.recv(), Ok(Ok(()))) {
-        return Err(Error::Gpu {
-            reason: "reading the results back failed".into(),
-        });
+    for _ in &readbacks {
+        if !matches!(rx.recv(), Ok(Ok(()))) {
+            return Err(Error::Gpu {
+                reason: "reading the results back failed".into(),
+            });
+        }
     }
-    let view = slice.get_mapped_range().map_err(|e| Error::Gpu {
-        reason: format!("mapping the results: {e}"),
-    })?;
-    let out = view.to_vec();
-    drop(view);
-    readback.unmap();
-    Ok(out)
+    readbacks
+        .iter()
+        .map(|readback| {
+            let view = readback
+                .slice(..)
+                .get_mapped_range()
+                .map_err(|e| Error::Gpu {
+                    reason: format!("mapping the results: {e}"),
+                })?;
+            let out = view.to_vec();
+            drop(view);
+            readback.unmap();
+            Ok(out)
+        })
+        .collect()
 }

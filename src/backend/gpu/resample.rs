@@ -112,11 +112,13 @@ pub fn area_resample_masked(
         );
         keep.push(ubuf);
     }
-    let full_bytes = super::submit_and_read(ctx, encoder, &full, 6 * face_bytes)?;
-    let empty = ctx
-        .device
-        .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
-    let rest_bytes = super::submit_and_read(ctx, empty, &rest, 6 * face_bytes)?;
+    let mut bytes = super::submit_and_read_all(
+        ctx,
+        encoder,
+        &[(&full, 6 * face_bytes), (&rest, 6 * face_bytes)],
+    )?;
+    let rest_bytes = bytes.pop().unwrap_or_default();
+    let full_bytes = bytes.pop().unwrap_or_default();
     drop(keep);
     let full_v: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&full_bytes);
     let rest_v: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&rest_bytes);

@@ -5,7 +5,7 @@
 
 use crate::backend::cpu::specular::{SourcePyramid, SourceSet};
 use crate::backend::gpu::GpuContext;
-use crate::bake::fast::{tiles_per_side, FastLevel, FastPlan};
+use crate::bake::fast::{index_runs, tiles_per_side, FastLevel, FastPlan};
 use crate::bake::plan::SpecularLevel;
 use crate::texture::Cubemap;
 use crate::Result;
@@ -57,20 +57,15 @@ fn texels(set: &SourceSet) -> Vec<GpuTexel> {
         .collect();
     // Bindings may not be empty.
     if v.is_empty() {
-        v.push(GpuTexel::zeroed_texel());
+        v.push(bytemuck::Zeroable::zeroed());
     }
     v
 }
 
-impl GpuTexel {
-    fn zeroed_texel() -> Self {
-        bytemuck::Zeroable::zeroed()
-    }
-}
-
 /// The resident inputs of the specular and irradiance stages.
 pub struct GpuSources {
-    levels: Vec<(u32, wgpu::Buffer)>,
+    /// In the order of `SourcePyramid::levels` (index with `SourcePyramid::level_index`).
+    levels: Vec<wgpu::Buffer>,
     sun: wgpu::Buffer,
     sun_count: u32,
     pipeline: wgpu::ComputePipeline,
@@ -90,7 +85,7 @@ impl GpuSources {
                 std::mem::size_of_val(&data[..]) as u64,
             )?;
             let buf = super::storage(ctx, "source level", &data);
-            levels.push((set.size, buf));
+            levels.push(buf);
         }
         let sun_data = texels(sun);
         ctx.check_binding(
@@ -105,12 +100,6 @@ impl GpuSources {
             sun_count: sun.len() as u32,
             pipeline,
         })
-    }
-
-    fn level(&self, size: u32) -> &wgpu::Buffer {
-        let top = self.levels[0].0;
-        let k = (top / size.clamp(8, top)).trailing_zeros() as usize;
-        &self.levels[k.min(self.levels.len() - 1)].1
     }
 }
 
@@ -132,13 +121,7 @@ fn tile_runs(sets: &[Vec<u32>], far_count: u32) -> (Vec<[u32; 4]>, Vec<[u32; 2]>
             runs.push([next, far_count]);
         }
         let near_start = runs.len() as u32;
-        for &c in near {
-            let extends = runs.len() as u32 > near_start && runs.last().is_some_and(|r| r[1] == c);
-            match runs.last_mut() {
-                Some(r) if extends => r[1] = c + 1,
-                _ => runs.push([c, c + 1]),
-            }
-        }
+        runs.extend(index_runs(near));
         tiles.push([far_start, near_start, near_start, runs.len() as u32]);
     }
     if runs.is_empty() {
@@ -229,9 +212,7 @@ pub fn prefilter_level(
     level: &SpecularLevel,
     fast: &FastLevel,
 ) -> Result<Cubemap> {
-    let near_size = pyramid.level(fast.near_size).size;
     let far_size = pyramid.level(fast.far_size).size;
-    let children = (near_size / far_size.max(1)).max(1).pow(2);
     let sets = fast.tile_near_sets(level.size);
     let a2 = (level.alpha * level.alpha) as f32;
     run_cube(
@@ -240,9 +221,9 @@ pub fn prefilter_level(
         level.size,
         a2,
         0.5 * (1.0 - a2),
-        src.level(fast.far_size),
-        src.level(fast.near_size),
-        children,
+        &src.levels[pyramid.level_index(fast.far_size)],
+        &src.levels[pyramid.level_index(fast.near_size)],
+        pyramid.children(fast),
         &sets,
         6 * far_size * far_size,
     )
@@ -262,7 +243,7 @@ pub fn irradiance(
 ) -> Result<Cubemap> {
     let n = pyramid.level(plan.irradiance_source).size;
     let tiles = 6 * tiles_per_side(size).pow(2) as usize;
-    let buf = src.level(plan.irradiance_source);
+    let buf = &src.levels[pyramid.level_index(plan.irradiance_source)];
     run_cube(
         ctx,
         src,
