@@ -5,6 +5,7 @@ mod util;
 mod bake;
 mod cli;
 mod formats;
+mod golden;
 mod gpu;
 mod lut;
 mod probes;
