@@ -10,12 +10,15 @@ pub type Result<T> = std::result::Result<T, Error>;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
-    /// A file could not be opened, read, written or renamed.
-    #[error("{}: {error}", path.display())]
+    /// A file could not be opened, read, written or renamed. The operating system's
+    /// error is the [`source`](std::error::Error::source), so a chain printed on one
+    /// line reads "path: what the system said".
+    #[error("{}", path.display())]
     Io {
         /// The file concerned.
         path: PathBuf,
         /// What the operating system said.
+        #[source]
         error: std::io::Error,
     },
     /// A probe file is not a readable image of its format.

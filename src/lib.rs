@@ -1,20 +1,24 @@
 //! iblbake: bakes image-based-lighting assets from equirect HDR light probes.
 //!
-//! Pipeline (see `docs/architecture.md`): `io` decodes a probe into a
-//! [`texture::Equirect`]; `bake` plans every decision that is not per-texel (roughness
-//! per mip, sample sets); a backend (`backend::cpu`) runs the kernels; `io` writes the
-//! containers (KTX2, PNG, EXR) atomically. The numeric contract of every output is
-//! `docs/conventions.md`; `math` holds its formulas as pure functions.
+//! Layers, each importing only from those above it in this list (see
+//! `docs/architecture.md`): `math` (pure functions of the contract), `texture` (data
+//! types), `io` (codecs and atomic writes), `plan` (every backend-independent
+//! decision: settings, sizes, sample sets, the sparse set and source pyramid),
+//! `backend` (the kernels, CPU and GPU, behind one [`backend::Backend`] value), `bake`
+//! (the driver: a probe file into an output folder) and `bench` (time against error).
+//! The numeric contract of every output is `docs/conventions.md`.
 
 #![warn(missing_docs)]
 
 pub mod backend;
 pub mod bake;
+#[cfg(feature = "bench")]
 pub mod bench;
 pub mod compare;
 pub mod error;
 pub mod io;
 pub mod math;
+pub mod plan;
 pub mod texture;
 
 pub use error::{Error, Result};

@@ -2,9 +2,9 @@
 //! orientation, energy, and the exact SH projection against an independent quadrature.
 
 use iblbake::backend::cpu::reference;
-use iblbake::bake::plan::{RoughnessMapping, SpecularPlan};
 use iblbake::math::direction::{cube_texel_direction, equirect_texel_direction, CubeFace};
 use iblbake::math::solid_angle::{cube_texel_solid_angle, equirect_texel_solid_angle};
+use iblbake::plan::specular::{RoughnessMapping, SpecularPlan};
 use iblbake::texture::{Cubemap, Equirect};
 
 fn probe_from(w: u32, h: u32, f: impl Fn(glam::DVec3) -> [f32; 3]) -> Equirect {
@@ -191,8 +191,9 @@ fn specular_reference_is_finite_on_a_sun_and_sharpens_with_roughness() {
 /// meet the bars (per mip rel-RMSE <= 1 %, p99 <= 5 %, no texel above 2x the reference;
 /// irradiance rel-RMSE <= 0.5 % and energy to 0.1 %), draft is reported.
 fn fast_vs_reference(name: &str, probe: &Equirect, face: u32) {
-    use iblbake::backend::cpu::specular::{irradiance, prefilter_level, split_sun, SourcePyramid};
-    use iblbake::bake::fast::{FastPlan, Preset};
+    use iblbake::backend::cpu::specular::{irradiance, prefilter_level, source_pyramid};
+    use iblbake::plan::fast::{FastPlan, Preset};
+    use iblbake::plan::source::split_sun;
     let plan = SpecularPlan::new(face, 4, RoughnessMapping::Linear).unwrap();
     let want: Vec<Cubemap> = plan
         .levels
@@ -205,7 +206,7 @@ fn fast_vs_reference(name: &str, probe: &Equirect, face: u32) {
         let strict = preset != Preset::Draft;
         let fast = FastPlan::new(&plan, preset);
         let (sparse, sun) = split_sun(probe, &fast);
-        let pyramid = SourcePyramid::new(probe, &sparse, fast.source_size);
+        let pyramid = source_pyramid(probe, &sparse, fast.source_size);
         for (m, level) in plan.levels.iter().enumerate().skip(1) {
             let got = prefilter_level(&pyramid, &sun, level, &fast.levels[m]);
             let e = iblbake::compare::cube_error(&got, &want[m - 1]);

@@ -208,8 +208,15 @@ fn bake_writes_every_output_valid_and_deterministic() {
         let c = std::fs::read(dir.join("three").join(name)).unwrap();
         assert!(a == c, "{name} differs after a damaged LUT cache");
     }
-    let left: Vec<_> = std::fs::read_dir(dir.join("one")).unwrap().collect();
-    assert_eq!(left.len(), names.len(), "no temporary files remain");
+    let mut left: Vec<String> = std::fs::read_dir(dir.join("one"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    let mut want: Vec<String> = names.iter().map(|n| n.to_string()).collect();
+    want.push(iblbake::io::output_set::RECORD.into());
+    want.sort();
+    assert_eq!(left, want, "the set and its record, no temporary files");
     if let Some(v) = tools::ktx2check() {
         for name in names.iter().filter(|n| n.ends_with(".ktx2")) {
             tools::validate_ktx2(&v, &dir.join("one").join(name)).unwrap();
@@ -264,11 +271,12 @@ fn bake_skips_what_is_not_asked_and_rejects_bad_probes() {
         &dir,
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    let names: Vec<_> = std::fs::read_dir(dir.join("sh_only"))
+    let mut names: Vec<_> = std::fs::read_dir(dir.join("sh_only"))
         .unwrap()
         .map(|e| e.unwrap().file_name())
         .collect();
-    assert_eq!(names, ["sh9.json"]);
+    names.sort();
+    assert_eq!(names, [iblbake::io::output_set::RECORD, "sh9.json"]);
     write_probe(&dir.join("wide.exr"), 48, 16, |_, _| [1.0; 3]);
     write_probe(&dir.join("nan.exr"), 16, 8, |x, y| {
         if (x, y) == (3, 2) {

@@ -2,9 +2,9 @@
 //! KTX2 through the official validator, which must also reject a broken file.
 
 use crate::util::{self, tools};
-use iblbake::bake::lut::{LutPlan, LutVariant};
 use iblbake::bake::metadata::lut_metadata;
 use iblbake::io::ktx2::{self, KtxFormat, KtxTexture};
+use iblbake::plan::lut::{LutPlan, LutVariant};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -67,7 +67,10 @@ fn decode_level(format: KtxFormat, bytes: &[u8]) -> Vec<f32> {
 fn read_back(bytes: &[u8], tex: &KtxTexture) {
     let reader = ::ktx2::Reader::new(bytes).expect("ktx2 crate parses our file");
     let h = reader.header();
-    assert_eq!(h.format.map(|f| f.value()), Some(tex.format.vk_format()));
+    assert_eq!(
+        h.format.map(|f| f.value()),
+        Some(ktx2::vk_format(tex.format))
+    );
     assert_eq!(
         (h.pixel_width, h.pixel_height, h.face_count),
         (tex.width, tex.height, tex.faces)

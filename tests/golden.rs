@@ -82,7 +82,11 @@ fn bakes_match(probe: &str) {
         let mut got: BTreeMap<String, String> = BTreeMap::new();
         for e in std::fs::read_dir(&out).unwrap() {
             let e = e.unwrap();
-            got.insert(e.file_name().to_string_lossy().into(), sha256(&e.path()));
+            let name: String = e.file_name().to_string_lossy().into();
+            // The set's record (iblbake::io::output_set) came after the tables.
+            if name != iblbake::io::output_set::RECORD {
+                got.insert(name, sha256(&e.path()));
+            }
         }
         if &got != want {
             let differ: Vec<_> = want

@@ -4,21 +4,30 @@
 //! Without an adapter the GPU halves print SKIPPED; with IBLBAKE_REQUIRE_GPU=1 (CI, on
 //! the software Vulkan driver) a missing adapter fails instead.
 
-use iblbake::backend::cpu::specular::{self as cpu, SourcePyramid};
-use iblbake::backend::gpu::specular as gpu;
-use iblbake::backend::gpu::GpuContext;
-use iblbake::bake::fast::{FastPlan, Preset};
-use iblbake::bake::plan::{RoughnessMapping, SpecularPlan};
+use iblbake::backend::{Backend, BackendChoice};
 use iblbake::math::direction::equirect_texel_direction;
+use iblbake::plan::fast::{FastPlan, Preset};
+use iblbake::plan::settings::Quality;
+use iblbake::plan::source::split_sun;
+use iblbake::plan::specular::{RoughnessMapping, SpecularPlan};
 use iblbake::texture::equirect::LUMINANCE;
 use iblbake::texture::{Cubemap, Equirect};
 use std::sync::OnceLock;
 
-/// The shared GPU context, or `None` after a loud SKIPPED (a failure when required).
-fn gpu_or_skip(test: &str) -> Option<&'static GpuContext> {
-    static CTX: OnceLock<Result<GpuContext, String>> = OnceLock::new();
-    match CTX.get_or_init(|| GpuContext::open().map_err(|e| e.to_string())) {
-        Ok(ctx) => Some(ctx),
+/// The CPU backend, for the CPU halves.
+static CPU: Backend = Backend::Cpu;
+
+/// The GPU backend as the library's policy opens it for `--backend gpu`, or `None`
+/// after a loud SKIPPED (a failure when required).
+fn gpu_or_skip(test: &str) -> Option<&'static Backend> {
+    static GPU: OnceLock<Result<Backend, String>> = OnceLock::new();
+    let opened = GPU.get_or_init(|| {
+        iblbake::backend::select(BackendChoice::Gpu, Quality::Fast(Preset::Default))
+            .map(|s| s.backend)
+            .map_err(|e| e.to_string())
+    });
+    match opened {
+        Ok(backend) => Some(backend),
         Err(e) => {
             let required = std::env::var("IBLBAKE_REQUIRE_GPU").is_ok_and(|v| v == "1");
             assert!(!required, "{test}: IBLBAKE_REQUIRE_GPU=1 but {e}");
@@ -26,13 +35,6 @@ fn gpu_or_skip(test: &str) -> Option<&'static GpuContext> {
             None
         }
     }
-}
-
-/// Which backend a `backend_test!` half runs on.
-#[derive(Clone, Copy)]
-enum Backend {
-    Cpu,
-    Gpu(&'static GpuContext),
 }
 
 /// Runs a test body once per backend, as `name::cpu` and `name::gpu` (ripgrep's
@@ -43,12 +45,12 @@ macro_rules! backend_test {
             use super::*;
             #[test]
             fn cpu() {
-                ($body)(Backend::Cpu);
+                ($body)(&CPU);
             }
             #[test]
             fn gpu() {
-                if let Some(ctx) = gpu_or_skip(concat!(stringify!($name), "::gpu")) {
-                    ($body)(Backend::Gpu(ctx));
+                if let Some(backend) = gpu_or_skip(concat!(stringify!($name), "::gpu")) {
+                    ($body)(backend);
                 }
             }
         }
@@ -68,29 +70,21 @@ fn probe_from(w: u32, h: u32, f: impl Fn(glam::DVec3) -> [f32; 3]) -> Equirect {
 }
 
 /// Every fast-path product (specular mips >= 1, then the irradiance) on one backend.
-fn fast_products(probe: &Equirect, face: u32, backend: Backend) -> Vec<Cubemap> {
+fn fast_products(probe: &Equirect, face: u32, backend: &Backend) -> Vec<Cubemap> {
     let plan = SpecularPlan::new(face, 8, RoughnessMapping::Linear).unwrap();
     let fast = FastPlan::new(&plan, Preset::Default);
-    let (sparse, sun) = cpu::split_sun(probe, &fast);
-    let pyramid = SourcePyramid::new(probe, &sparse, fast.source_size);
+    let (sparse, sun) = split_sun(probe, &fast);
+    let pyramid = iblbake::backend::cpu::specular::source_pyramid(probe, &sparse, fast.source_size);
+    let src = backend.sources(&pyramid, &sun).unwrap();
     let mut out = Vec::new();
-    match backend {
-        Backend::Cpu => {
-            for (m, level) in plan.levels.iter().enumerate().skip(1) {
-                out.push(cpu::prefilter_level(&pyramid, &sun, level, &fast.levels[m]));
-            }
-            out.push(cpu::irradiance(&pyramid, &sun, 8, &fast));
-        }
-        Backend::Gpu(ctx) => {
-            let src = gpu::GpuSources::new(ctx, &pyramid, &sun).unwrap();
-            for (m, level) in plan.levels.iter().enumerate().skip(1) {
-                out.push(
-                    gpu::prefilter_level(ctx, &src, &pyramid, level, &fast.levels[m]).unwrap(),
-                );
-            }
-            out.push(gpu::irradiance(ctx, &src, &pyramid, 8, &fast).unwrap());
-        }
+    for (m, level) in plan.levels.iter().enumerate().skip(1) {
+        out.push(
+            backend
+                .prefilter_level(&src, level, &fast.levels[m])
+                .unwrap(),
+        );
     }
+    out.push(backend.irradiance(&src, 8, &fast).unwrap());
     out
 }
 
@@ -177,7 +171,7 @@ const AGREEMENT: [(&str, f64, f64, &str); 2] = [
 
 #[test]
 fn gpu_agrees_with_cpu_per_stage_and_mip() {
-    let Some(ctx) = gpu_or_skip("gpu_agrees_with_cpu_per_stage_and_mip") else {
+    let Some(gpu) = gpu_or_skip("gpu_agrees_with_cpu_per_stage_and_mip") else {
         return;
     };
     let sun = glam::DVec3::new(0.3, 0.6, 0.5).normalize();
@@ -196,11 +190,11 @@ fn gpu_agrees_with_cpu_per_stage_and_mip() {
         iblbake::io::read_probe(&crate::util::testdata("pmndrs_apartment.exr")).unwrap();
     iblbake::bake::probe::prepare(&mut apartment, std::path::Path::new("apartment"), false)
         .unwrap();
-    println!("adapter: {}", ctx.adapter);
+    println!("adapter: {}", gpu.label());
     println!("| probe | product | mean rel diff | p99.9 rel diff | bar (mean / p99.9) |");
     for (name, probe) in [("sun", &synthetic), ("apartment", &apartment)] {
-        let want = fast_products(probe, 64, Backend::Cpu);
-        let got = fast_products(probe, 64, Backend::Gpu(ctx));
+        let want = fast_products(probe, 64, &CPU);
+        let got = fast_products(probe, 64, gpu);
         for (k, (g, w)) in got.iter().zip(&want).enumerate() {
             let irradiance = k + 1 == want.len();
             let (label, mean_bar, p999_bar, _) = AGREEMENT[usize::from(irradiance)];
@@ -225,15 +219,15 @@ const SH9_BAR: f64 = 1e-5;
 
 #[test]
 fn gpu_sh9_agrees_with_cpu_and_is_deterministic() {
-    let Some(ctx) = gpu_or_skip("gpu_sh9_agrees_with_cpu_and_is_deterministic") else {
+    let Some(gpu) = gpu_or_skip("gpu_sh9_agrees_with_cpu_and_is_deterministic") else {
         return;
     };
     for name in ["pmndrs_apartment.exr", "blender_sunset.hdr"] {
         let mut probe = iblbake::io::read_probe(&crate::util::testdata(name)).unwrap();
         iblbake::bake::probe::prepare(&mut probe, std::path::Path::new(name), false).unwrap();
-        let want = iblbake::backend::cpu::sh9::sh9_exact(&probe);
-        let got = iblbake::backend::gpu::sh9::sh9_exact(ctx, &probe).unwrap();
-        let again = iblbake::backend::gpu::sh9::sh9_exact(ctx, &probe).unwrap();
+        let want = CPU.sh9(&probe).unwrap();
+        let got = gpu.sh9(&probe).unwrap();
+        let again = gpu.sh9(&probe).unwrap();
         assert_eq!(got, again, "{name}: two GPU runs differ");
         let scale = (0..3).map(|c| want[0][c].abs()).fold(0.0, f64::max);
         let worst = got
@@ -255,8 +249,8 @@ const RESAMPLE_BARS: (f64, f64) = (1e-5, 1e-3);
 
 #[test]
 fn gpu_level0_and_source_agree_with_cpu() {
-    use iblbake::bake::fast::AreaRule;
-    let Some(ctx) = gpu_or_skip("gpu_level0_and_source_agree_with_cpu") else {
+    use iblbake::plan::fast::AreaRule;
+    let Some(gpu) = gpu_or_skip("gpu_level0_and_source_agree_with_cpu") else {
         return;
     };
     for name in ["pmndrs_apartment.exr", "blender_sunset.hdr"] {
@@ -264,26 +258,18 @@ fn gpu_level0_and_source_agree_with_cpu() {
         iblbake::bake::probe::prepare(&mut probe, std::path::Path::new(name), false).unwrap();
         let plan = SpecularPlan::new(64, 8, RoughnessMapping::Linear).unwrap();
         let fast = FastPlan::new(&plan, Preset::Default);
-        let (sparse, _) = cpu::split_sun(&probe, &fast);
+        let (sparse, _) = split_sun(&probe, &fast);
         for segments in [1, 2] {
             let rule = AreaRule {
                 segments,
                 density: 4,
             };
-            let (want_full, want_rest) = iblbake::backend::cpu::resample::area_resample_masked(
-                &probe,
-                64,
-                Some(&sparse),
-                rule,
-            );
-            let (got_full, got_rest) = iblbake::backend::gpu::resample::area_resample_masked(
-                ctx,
-                &probe,
-                64,
-                Some(&sparse),
-                rule,
-            )
-            .unwrap();
+            let (want_full, want_rest) = CPU
+                .area_resample_masked(&probe, 64, Some(&sparse), rule)
+                .unwrap();
+            let (got_full, got_rest) = gpu
+                .area_resample_masked(&probe, 64, Some(&sparse), rule)
+                .unwrap();
             for (what, g, w) in [
                 ("level 0", &got_full, &want_full),
                 (
@@ -330,8 +316,14 @@ fn every_shader_validates_and_its_structs_match_the_rust_ones() {
         };
         match stage {
             "specular" => {
-                assert_eq!(size_of("Params"), std::mem::size_of::<gpu::Params>());
-                assert_eq!(size_of("Texel"), std::mem::size_of::<gpu::GpuTexel>());
+                assert_eq!(
+                    size_of("Params"),
+                    std::mem::size_of::<iblbake::backend::gpu::specular::Params>()
+                );
+                assert_eq!(
+                    size_of("Texel"),
+                    std::mem::size_of::<iblbake::backend::gpu::specular::GpuTexel>()
+                );
             }
             "sh9" => {
                 use iblbake::backend::gpu::sh9;
@@ -489,8 +481,8 @@ const LUT_BAR: f32 = 1e-5;
 
 #[test]
 fn gpu_luts_agree_with_cpu_for_every_variant() {
-    use iblbake::bake::lut::{LutPlan, LutVariant};
-    let Some(ctx) = gpu_or_skip("gpu_luts_agree_with_cpu_for_every_variant") else {
+    use iblbake::plan::lut::{LutPlan, LutVariant};
+    let Some(gpu) = gpu_or_skip("gpu_luts_agree_with_cpu_for_every_variant") else {
         return;
     };
     let cases = LutVariant::ALL
@@ -499,8 +491,8 @@ fn gpu_luts_agree_with_cpu_for_every_variant() {
         .chain([(LutVariant::Smith, 128)]);
     for (variant, n) in cases {
         let plan = LutPlan::new(n, n, variant).unwrap();
-        let want = iblbake::backend::cpu::brdf_lut::brdf_lut(&plan);
-        let got = iblbake::backend::gpu::brdf_lut::brdf_lut(ctx, &plan).unwrap();
+        let want = CPU.brdf_lut(&plan).unwrap();
+        let got = gpu.brdf_lut(&plan).unwrap();
         let (mut worst, mut at) = (0.0f32, 0);
         for (k, (g, w)) in got.texels.iter().zip(&want.texels).enumerate() {
             for c in 0..2 {

@@ -9,8 +9,8 @@
 //! the NDF's inverse CDF onto a tent-transformed Fibonacci lattice.
 
 use iblbake::backend::cpu::brdf_lut::brdf_lut;
-use iblbake::bake::lut::{LutPlan, LutVariant};
 use iblbake::math::quadrature::GaussLegendre;
+use iblbake::plan::lut::{LutPlan, LutVariant};
 use std::f64::consts::{FRAC_PI_4, PI};
 
 struct Reference {
@@ -286,7 +286,7 @@ fn reference_quadrature_has_converged() {
 
 #[test]
 fn lut_matches_reference_at_32_and_default_size() {
-    for size in [32, iblbake::bake::lut::DEFAULT_SIZE] {
+    for size in [32, iblbake::plan::lut::DEFAULT_SIZE] {
         for group in groups() {
             // Level 1 for Charlie, whose level-0 reference is off by up to ~5e-6 at its
             // hardest texel (grazing, r ~ 0.01, albedo ~18); level 0 suffices for GGX.

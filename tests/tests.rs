@@ -7,6 +7,7 @@ mod cli;
 mod formats;
 mod golden;
 mod gpu;
+mod layers;
 mod lut;
 mod probes;
 mod stress;

@@ -1,7 +1,13 @@
 //! Command-line arguments (clap derive) and their validation into typed settings:
 //! parse, then validate, then act.
 
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
+use iblbake::backend::BackendChoice;
+use iblbake::plan::settings::{
+    Output, QualityName, DEFAULT_FACE, DEFAULT_IRRADIANCE_FACE, DEFAULT_MIN_FACE,
+};
+use iblbake::plan::specular::RoughnessMapping;
+use iblbake::texture::{CubeFormat, LutFormat, LutVariant};
 use std::path::PathBuf;
 
 /// Bakes image-based-lighting assets from equirect HDR light probes.
@@ -32,27 +38,27 @@ pub enum Command {
         #[arg(short = 'o', long)]
         output: PathBuf,
         /// Specular level-0 face size (power of two).
-        #[arg(long, default_value_t = 256)]
+        #[arg(long, default_value_t = DEFAULT_FACE)]
         size: u32,
         /// Smallest specular face; mips run from --size down to it.
-        #[arg(long, default_value_t = 16)]
+        #[arg(long, default_value_t = DEFAULT_MIN_FACE)]
         min_face: u32,
         /// Irradiance cube face size.
-        #[arg(long, default_value_t = 32)]
+        #[arg(long, default_value_t = DEFAULT_IRRADIANCE_FACE)]
         irradiance_size: u32,
         /// Roughness per mip: linear (r = m/(M-1)) or filament (m/(M-1) = r(2-r)).
-        #[arg(long, default_value = "linear")]
-        roughness_map: String,
+        #[arg(long, value_enum, default_value_t = RoughnessMapping::Linear)]
+        roughness_map: RoughnessMapping,
         /// Pixel format of the cubes.
         #[arg(long, value_enum, default_value_t = CubeFormat::Rgba16f)]
         format: CubeFormat,
         /// What to bake, comma-separated.
-        #[arg(long, default_value = "specular,irradiance,sh,lut,manifest")]
-        outputs: String,
+        #[arg(long, value_enum, value_delimiter = ',', default_values_t = Output::ALL.to_vec())]
+        outputs: Vec<Output>,
         /// How: draft, default or high (the fast path; see README for their measured
         /// error), or reference (f64 brute force over every probe texel; small probes).
-        #[arg(long, default_value = "default")]
-        quality: String,
+        #[arg(long, value_enum, default_value_t = QualityName::Default)]
+        quality: QualityName,
         /// Replace NaN and -Inf by 0 and +Inf by the largest finite value instead of failing.
         #[arg(long)]
         sanitize: bool,
@@ -62,12 +68,16 @@ pub enum Command {
         /// Where to compute: auto (the default: a hardware Vulkan/Metal/DX12 adapter if one
         /// opens, else the CPU; given explicitly, or on a terminal, it says which and why in
         /// one line), cpu, or gpu (an error without an adapter).
-        #[arg(long)]
-        backend: Option<String>,
+        #[arg(long, value_enum)]
+        backend: Option<BackendChoice>,
         /// Build the LUTs instead of reusing them from the cache (IBLBAKE_CACHE_DIR, else
         /// $XDG_CACHE_HOME/iblbake, else ~/.cache/iblbake). Outputs are identical either way.
         #[arg(long)]
         no_lut_cache: bool,
+        /// Skip the bake when the output folder already holds this very bake (same
+        /// probe bytes, settings, backend and tool version) with every file intact.
+        #[arg(long)]
+        incremental: bool,
     },
     /// Build a split-sum BRDF look-up table (docs/conventions.md, "Split-sum BRDF
     /// look-up table"): x = NdotV, y = perceptual roughness, texel centres.
@@ -75,11 +85,11 @@ pub enum Command {
         /// Which integral: schlick (k = alpha/2), schlick-analytic (k = (r+1)^2/8),
         /// smith, smith-correlated, multiscatter (R = B, G = A + B), charlie (sheen
         /// albedo in R).
-        #[arg(long, default_value = "smith")]
-        variant: String,
+        #[arg(long, value_enum, default_value_t = LutVariant::Smith)]
+        variant: LutVariant,
         /// Size: N (square) or WxH, each side 1..=16384.
-        #[arg(long, default_value = "128")]
-        size: String,
+        #[arg(long, default_value = "128", value_parser = lut_size)]
+        size: (u32, u32),
         /// Output file; the extension picks the container: .ktx2, .png (16-bit), .exr (f32).
         #[arg(short = 'o', long)]
         output: PathBuf,
@@ -92,9 +102,10 @@ pub enum Command {
         /// Where to compute: auto (the default: a hardware Vulkan/Metal/DX12 adapter if one
         /// opens, else the CPU; given explicitly, or on a terminal, it says which and why in
         /// one line), cpu, or gpu (an error without an adapter).
-        #[arg(long)]
-        backend: Option<String>,
+        #[arg(long, value_enum)]
+        backend: Option<BackendChoice>,
     },
+    #[cfg(feature = "bench")]
     /// Measure time against error: sweep the fast path's knobs over the probes, time
     /// whole bakes (median of --runs after a warm-up) and compare every point with the
     /// brute-force reference; writes raw.csv, summary.md, plot.png and plot.svg.
@@ -120,24 +131,9 @@ pub enum Command {
     },
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum CubeFormat {
-    /// R16G16B16A16_SFLOAT
-    Rgba16f,
-    /// R32G32B32A32_SFLOAT
-    Rgba32f,
-    /// E5B9G9R9_UFLOAT_PACK32 (shared exponent)
-    Rgb9e5,
-    /// B10G11R11_UFLOAT_PACK32
-    B10g11r11,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum LutFormat {
-    /// R16G16_SFLOAT
-    Rg16f,
-    /// R32G32_SFLOAT
-    Rg32f,
+/// `--size` of `lut`: N or WxH, each side 1..=16384.
+fn lut_size(s: &str) -> Result<(u32, u32), String> {
+    parse_size(s, iblbake::plan::lut::MAX_SIZE)
 }
 
 /// Parses "N" or "WxH" with each side in 1..=max.

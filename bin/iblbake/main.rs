@@ -4,10 +4,14 @@
 mod args;
 
 use anyhow::{Context, Result};
-use args::{Cli, Command, CubeFormat, LutFormat};
+use args::{Cli, Command};
 use clap::Parser;
-use iblbake::bake::lut::{LutPlan, LutVariant, MAX_SIZE};
-use iblbake::io::ktx2::KtxFormat;
+use iblbake::backend::{Backend, BackendChoice};
+use iblbake::bake::{BakeJob, Event};
+use iblbake::plan::fast::Preset;
+use iblbake::plan::lut::LutPlan;
+use iblbake::plan::settings::{BakeOptions, BakeSettings, Quality};
+use iblbake::texture::PixelFormat;
 use std::io::Write;
 use std::process::ExitCode;
 
@@ -20,10 +24,21 @@ fn main() -> ExitCode {
     }
     let cli = match Cli::try_parse() {
         Ok(c) => c,
-        Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
+        // --help and --version print as clap renders them; an argument error is one
+        // line (clap's lines joined, without its "For more information" hint).
+        Err(e) if !e.use_stderr() => {
             let _ = e.print();
-            return ExitCode::from(code);
+            return ExitCode::SUCCESS;
+        }
+        Err(e) => {
+            let text = e.render().to_string();
+            let line: Vec<&str> = text
+                .lines()
+                .map(str::trim)
+                .filter(|l| !l.is_empty() && !l.starts_with("For more information"))
+                .collect();
+            say(&format!("iblbake: {}\n", line.join(" ")));
+            return ExitCode::from(2);
         }
     };
     match run(cli) {
@@ -36,7 +51,7 @@ fn main() -> ExitCode {
                     }
                 }
             }
-            eprintln!("iblbake: error: {err:#}");
+            say(&format!("iblbake: error: {err:#}\n"));
             ExitCode::from(2)
         }
     }
@@ -59,97 +74,73 @@ fn run(cli: Cli) -> Result<()> {
             json,
             backend,
             no_lut_cache,
+            incremental,
         } => {
-            use iblbake::bake::pipeline::{BakeSettings, OutputSet, Quality};
-            use iblbake::bake::plan::{RoughnessMapping, SpecularPlan};
             // Validate every argument before reading the probe.
-            let mapping: RoughnessMapping = roughness_map.parse()?;
-            let plan = SpecularPlan::new(size, min_face, mapping)?;
-            if irradiance_size == 0 || irradiance_size > MAX_SIZE {
-                anyhow::bail!(
-                    "invalid --irradiance-size {irradiance_size}: must be 1..={MAX_SIZE}"
-                );
-            }
-            let mut settings = BakeSettings {
-                face_size: size,
+            let settings = BakeSettings::build(&BakeOptions {
+                size,
                 min_face,
                 irradiance_size,
-                mapping,
-                format: match format {
-                    CubeFormat::Rgba16f => KtxFormat::Rgba16f,
-                    CubeFormat::Rgba32f => KtxFormat::Rgba32f,
-                    CubeFormat::Rgb9e5 => KtxFormat::Rgb9e5,
-                    CubeFormat::B10g11r11 => KtxFormat::B10g11r11,
-                },
-                outputs: outputs.parse::<OutputSet>()?,
-                quality: quality.parse::<Quality>()?,
+                roughness_map,
+                format,
+                outputs,
+                quality: quality.into(),
                 sanitize,
-                backend: "cpu".into(),
-            };
-            check_output_folder(&output)?;
-            let gpu = open_backend(backend.as_deref(), settings.quality)?;
-            if let Some(ctx) = &gpu {
-                settings.backend = format!("gpu: {}", ctx.adapter);
-            }
+            })?;
+            iblbake::io::output_set::check_target(&output)?;
+            let backend = open_backend(backend, settings.quality)?;
             // Progress on stderr only when it is a terminal: a build system sees nothing.
             let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
-            let done = std::cell::Cell::new(0usize);
-            let total = expected_stages(&settings, &plan);
-            let progress = |stage: &str| {
-                if tty {
-                    done.set(done.get() + 1);
-                    let n = done.get().min(total);
+            let events = |e: Event<'_>| match e {
+                Event::Progress(p) if tty => {
                     let bar: String = (0..20)
-                        .map(|k| if k * total < 20 * n { '#' } else { '.' })
+                        .map(|k| if k * p.total < 20 * p.done { '#' } else { '.' })
                         .collect();
-                    eprint!("\r\x1b[2K[{bar}] {n}/{total} {stage}");
+                    say(&format!(
+                        "\r\x1b[2K[{bar}] {}/{} {}",
+                        p.done, p.total, p.stage
+                    ));
                 }
+                Event::Progress(_) => {}
+                Event::Waiting(dir) => say(&format!(
+                    "iblbake: info: waiting for another bake into {}\n",
+                    dir.display()
+                )),
             };
             let cache = if no_lut_cache {
                 None
             } else {
-                iblbake::io::lut_cache::default_dir()
+                iblbake::bake::lut_cache::default_dir()
             };
-            let run = iblbake::io::bake::run_bake(
-                &probe,
-                &output,
-                &settings,
-                &plan,
-                cache.as_deref(),
-                &progress,
-                gpu.as_ref(),
+            let run = iblbake::bake::run(
+                &BakeJob {
+                    probe: &probe,
+                    output: &output,
+                    settings: &settings,
+                    backend: &backend,
+                    lut_cache: cache.as_deref(),
+                    incremental,
+                },
+                &events,
             );
             if tty {
-                eprintln!();
+                say("\n");
             }
-            let iblbake::io::bake::BakeRun {
-                products,
-                files,
-                warnings,
-                source_hash: hash,
-                probe_report,
-            } = run?;
-            for w in &warnings {
-                eprintln!("iblbake: warning: {w}");
+            let run = run?;
+            if run.up_to_date && tty {
+                say(&format!("iblbake: {} is up to date\n", output.display()));
+            }
+            for w in &run.summary.warnings {
+                say(&format!("iblbake: warning: {w}\n"));
             }
             if json {
-                let v = serde_json::json!({
-                    "probe": probe.display().to_string(),
-                    "source_sha256": hash,
-                    "settings": settings.describe(),
-                    "backend": gpu.as_ref().map_or_else(
-                        || serde_json::json!({"kind": "cpu"}),
-                        |c| serde_json::json!({"kind": "gpu", "adapter": c.adapter}),
-                    ),
-                    "files": files,
-                    "stage_seconds": products.stage_seconds,
-                    "probe_report": probe_report,
-                    "warnings": warnings,
-                });
-                println!("{}", serde_json::to_string_pretty(&v)?);
+                let mut out = std::io::stdout().lock();
+                writeln!(out, "{}", serde_json::to_string_pretty(&run.summary)?)?;
+                out.flush()?;
             }
             Ok(())
         }
+        #[cfg(feature = "bench")]
         Command::Bench {
             probes,
             output,
@@ -160,37 +151,21 @@ fn run(cli: Cli) -> Result<()> {
         } => bench(probes, output, runs, quick, no_scaling, baseline),
         Command::Lut {
             variant,
-            size,
+            size: (w, h),
             output,
             format,
             zstd,
             backend,
         } => {
             // Validate everything before any work.
-            let variant: LutVariant = variant.parse()?;
-            let (w, h) = args::parse_size(&size, MAX_SIZE).map_err(anyhow::Error::msg)?;
             iblbake::io::Container::from_path(&output)?;
             check_output_folder(&output)?;
-            let format = match format {
-                LutFormat::Rg16f => KtxFormat::Rg16f,
-                LutFormat::Rg32f => KtxFormat::Rg32f,
-            };
+            let format: PixelFormat = format.into();
             let plan = LutPlan::new(w, h, variant)?;
-            let (lut, computed_on) = match open_backend(
-                backend.as_deref(),
-                iblbake::bake::pipeline::Quality::Fast(iblbake::bake::fast::Preset::Default),
-            )? {
-                Some(ctx) => (
-                    iblbake::backend::gpu::brdf_lut::brdf_lut(&ctx, &plan)?,
-                    format!("gpu: {}", ctx.adapter),
-                ),
-                None => (
-                    iblbake::backend::cpu::brdf_lut::brdf_lut(&plan),
-                    "cpu".into(),
-                ),
-            };
+            let backend = open_backend(backend, Quality::Fast(Preset::Default))?;
+            let lut = backend.brdf_lut(&plan)?;
             let mut metadata = iblbake::bake::metadata::lut_metadata(&plan, format.name());
-            metadata.insert("iblbake.backend".into(), computed_on);
+            metadata.insert("iblbake.backend".into(), backend.label());
             iblbake::io::write_lut(&output, &lut, &metadata, format, zstd)
                 .with_context(|| format!("writing the {variant} LUT"))?;
             Ok(())
@@ -198,52 +173,28 @@ fn run(cli: Cli) -> Result<()> {
     }
 }
 
-/// Opens the GPU for `--backend` (`flag`; `None` when not given, which means auto):
-/// `auto` falls back to the CPU, saying why in one info line when the flag was given or
-/// stderr is a terminal (a build system running the default sees nothing), `gpu`
-/// fails. The reference quality always runs on the CPU (f64).
-fn open_backend(
-    flag: Option<&str>,
-    quality: iblbake::bake::pipeline::Quality,
-) -> Result<Option<iblbake::backend::gpu::GpuContext>> {
-    use iblbake::backend::BackendChoice;
-    let choice: BackendChoice = flag.unwrap_or("auto").parse()?;
+/// Writes to stderr, ignoring failure: a full or closed stderr must not stop a bake
+/// (and `eprint!` would panic).
+fn say(text: &str) {
+    let mut err = std::io::stderr().lock();
+    let _ = err.write_all(text.as_bytes());
+    let _ = err.flush();
+}
+
+/// Opens the backend for `--backend` (`None` when not given, which means auto) by the
+/// library's policy, printing its notice when the flag was given or stderr is a
+/// terminal (a build system running the default sees nothing).
+fn open_backend(flag: Option<BackendChoice>, quality: Quality) -> Result<Backend> {
     let announce = flag.is_some() || std::io::IsTerminal::is_terminal(&std::io::stderr());
-    if choice == BackendChoice::Cpu {
-        return Ok(None);
+    let selection = iblbake::backend::select(flag.unwrap_or(BackendChoice::Auto), quality)?;
+    if let (Some(notice), true) = (&selection.notice, announce) {
+        say(&format!("iblbake: info: {notice}\n"));
     }
-    if quality == iblbake::bake::pipeline::Quality::Reference {
-        if choice == BackendChoice::Gpu {
-            anyhow::bail!(
-                "--quality reference runs on the CPU only (f64); use --backend cpu or auto"
-            );
-        }
-        return Ok(None);
-    }
-    match iblbake::backend::gpu::GpuContext::open() {
-        // A software rasteriser (lavapipe, WARP) is slower than the CPU backend itself:
-        // `auto` takes only real GPUs; `gpu` takes whatever opens.
-        Ok(ctx) if choice == BackendChoice::Auto && ctx.adapter.device_type == "Cpu" => {
-            if announce {
-                eprintln!(
-                "iblbake: info: baking on the CPU: the only GPU adapter, {}, is a software rasteriser (use --backend gpu to force it)",
-                ctx.adapter.name
-            );
-            }
-            Ok(None)
-        }
-        Ok(ctx) => Ok(Some(ctx)),
-        Err(e) if choice == BackendChoice::Auto => {
-            if announce {
-                eprintln!("iblbake: info: baking on the CPU: {e}");
-            }
-            Ok(None)
-        }
-        Err(e) => Err(e.into()),
-    }
+    Ok(selection.backend)
 }
 
 /// `iblbake bench`.
+#[cfg(feature = "bench")]
 fn bench(
     probes: Vec<std::path::PathBuf>,
     output: Option<std::path::PathBuf>,
@@ -305,10 +256,10 @@ fn bench(
     let machine_id = format!("{cores}cpu-{}", std::env::consts::ARCH);
     let out =
         output.unwrap_or_else(|| PathBuf::from("docs/bench").join(format!("{date}-{machine_id}")));
-    let cache_dir = iblbake::io::lut_cache::default_dir()
+    let cache_dir = iblbake::bake::lut_cache::default_dir()
         .unwrap_or_else(|| PathBuf::from("target"))
         .join("bench");
-    let cfg = iblbake::io::bench::BenchConfig {
+    let cfg = iblbake::bench::BenchConfig {
         probes,
         out,
         runs,
@@ -323,32 +274,13 @@ fn bench(
     };
     // The GPU backend is benched too when an adapter opens (a software one included:
     // its figures say what it is).
-    let gpu = iblbake::backend::gpu::GpuContext::open().ok();
-    let report = iblbake::io::bench::run(&cfg, gpu.as_ref(), &|line| eprintln!("bench: {line}"))?;
-    iblbake::io::bench::write_report(&cfg, &report)?;
-    eprintln!("bench: wrote {}", cfg.out.display());
+    let gpu = iblbake::backend::select(BackendChoice::Gpu, Quality::Fast(Preset::Default))
+        .ok()
+        .map(|s| s.backend);
+    let report = iblbake::bench::run(&cfg, gpu.as_ref(), &|line| say(&format!("bench: {line}\n")))?;
+    iblbake::bench::write_report(&cfg, &report)?;
+    say(&format!("bench: wrote {}\n", cfg.out.display()));
     Ok(())
-}
-
-/// Number of progress steps `compute` reports for these settings.
-fn expected_stages(
-    settings: &iblbake::bake::pipeline::BakeSettings,
-    plan: &iblbake::bake::plan::SpecularPlan,
-) -> usize {
-    use iblbake::bake::pipeline::{Output, Quality};
-    let o = &settings.outputs;
-    let cubes = o.has(Output::Specular) || o.has(Output::Irradiance);
-    let fast_pyramid = usize::from(cubes && settings.quality != Quality::Reference);
-    let spec = if o.has(Output::Specular) {
-        plan.levels.len()
-    } else {
-        0
-    };
-    fast_pyramid
-        + spec
-        + usize::from(o.has(Output::Irradiance))
-        + usize::from(o.has(Output::Sh) || o.has(Output::Manifest))
-        + if o.has(Output::Lut) { 2 } else { 0 }
 }
 
 /// Fails before any work if the output's folder does not exist.

@@ -1,32 +1,289 @@
 //! Backends run the plan's kernels. The CPU backend (rayon) is the reference; the GPU
-//! backend (wgpu compute) runs the same plan and is tested for agreement with it.
+//! backend (wgpu compute, feature `gpu`) runs the same plan and is tested for agreement
+//! with it. The opened backend is a value, [`Backend`], with one method per stage;
+//! [`select`] is the policy that picks it.
 
 pub mod cpu;
+#[cfg(feature = "gpu")]
 pub mod gpu;
 
+use crate::plan::fast::{AreaRule, FastLevel, FastPlan};
+use crate::plan::lut::LutPlan;
+use crate::plan::settings::Quality;
+use crate::plan::source::{SourcePyramid, SourceSet};
+use crate::plan::specular::SpecularLevel;
+use crate::texture::{BrdfLut, Cubemap, Equirect};
+use crate::{Error, Result};
+
 /// Which backend a bake asks for (`--backend`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum BackendChoice {
-    /// A GPU adapter when one opens, else the CPU (with one info line saying why).
+    /// A hardware GPU adapter when one opens, else the CPU.
     Auto,
     /// The CPU.
     Cpu,
-    /// A GPU adapter, or an error.
+    /// A GPU adapter (a software one included), or an error.
     Gpu,
 }
 
-impl std::str::FromStr for BackendChoice {
-    type Err = crate::Error;
-    fn from_str(s: &str) -> crate::Result<Self> {
-        match s {
-            "auto" => Ok(BackendChoice::Auto),
-            "cpu" => Ok(BackendChoice::Cpu),
-            "gpu" => Ok(BackendChoice::Gpu),
-            _ => Err(crate::Error::invalid(
-                "--backend",
-                s,
-                "expected auto, cpu or gpu",
-            )),
+/// An opened backend.
+#[derive(Debug)]
+pub enum Backend {
+    /// rayon + glam on this machine's cores.
+    Cpu,
+    /// wgpu compute on an adapter.
+    #[cfg(feature = "gpu")]
+    Gpu(Box<gpu::GpuContext>),
+}
+
+/// The backend as `--json` reports it.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct BackendLabel {
+    /// "cpu" or "gpu".
+    pub kind: &'static str,
+    /// The adapter, for the GPU.
+    #[cfg(feature = "gpu")]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub adapter: Option<gpu::AdapterDescription>,
+}
+
+/// The sources of the specular and irradiance stages as a backend holds them: the CPU
+/// reads the shared plan's pyramid and sparse set, the GPU also keeps a resident copy,
+/// uploaded once for every mip.
+pub struct Sources<'a> {
+    /// The box-filtered source pyramid (the probe without the sparse set).
+    pub pyramid: &'a SourcePyramid,
+    /// The sparse bright set, summed exactly.
+    pub sun: &'a SourceSet,
+    #[cfg(feature = "gpu")]
+    resident: Option<gpu::specular::GpuSources>,
+}
+
+/// What [`select`] decided, and the one info line that says why when it fell back.
+#[derive(Debug)]
+pub struct Selection {
+    /// The backend to bake on.
+    pub backend: Backend,
+    /// Why `auto` fell back to the CPU (for an info line when the choice was explicit
+    /// or stderr is a terminal; a build system running the default sees nothing).
+    pub notice: Option<String>,
+}
+
+/// The selection policy: `cpu` is the CPU; `auto` takes a hardware GPU adapter and
+/// otherwise the CPU, also when the only adapter is a software rasteriser (lavapipe,
+/// WARP: slower than the CPU backend itself); `gpu` takes whatever opens. The reference
+/// quality always runs on the CPU (f64).
+///
+/// # Errors
+/// [`Error::Gpu`] for `gpu` without an adapter (saying what was tried), or with
+/// `--quality reference`.
+pub fn select(choice: BackendChoice, quality: Quality) -> Result<Selection> {
+    let cpu = |notice: Option<String>| {
+        Ok(Selection {
+            backend: Backend::Cpu,
+            notice,
+        })
+    };
+    if choice == BackendChoice::Cpu {
+        return cpu(None);
+    }
+    if quality == Quality::Reference {
+        if choice == BackendChoice::Gpu {
+            return Err(Error::Gpu {
+                reason: "--quality reference runs on the CPU only (f64); use --backend cpu or auto"
+                    .into(),
+            });
         }
+        return cpu(None);
+    }
+    #[cfg(feature = "gpu")]
+    {
+        match gpu::GpuContext::open() {
+            Ok(ctx) if choice == BackendChoice::Auto && ctx.adapter.device_type == "Cpu" => cpu(
+                Some(format!(
+                    "baking on the CPU: the only GPU adapter, {}, is a software rasteriser (use --backend gpu to force it)",
+                    ctx.adapter.name
+                )),
+            ),
+            Ok(ctx) => Ok(Selection {
+                backend: Backend::Gpu(Box::new(ctx)),
+                notice: None,
+            }),
+            Err(e) if choice == BackendChoice::Auto => cpu(Some(format!("baking on the CPU: {e}"))),
+            Err(e) => Err(e),
+        }
+    }
+    #[cfg(not(feature = "gpu"))]
+    {
+        let why = "this build has no GPU backend (built without the `gpu` feature)";
+        if choice == BackendChoice::Gpu {
+            return Err(Error::Gpu { reason: why.into() });
+        }
+        cpu(Some(format!("baking on the CPU: {why}")))
+    }
+}
+
+impl Backend {
+    /// "cpu", or "gpu: " and the adapter: the `iblbake.backend` metadata.
+    #[must_use]
+    pub fn label(&self) -> String {
+        match self {
+            Backend::Cpu => "cpu".into(),
+            #[cfg(feature = "gpu")]
+            Backend::Gpu(ctx) => format!("gpu: {}", ctx.adapter),
+        }
+    }
+
+    /// The backend for `--json`.
+    #[must_use]
+    pub fn describe(&self) -> BackendLabel {
+        match self {
+            Backend::Cpu => BackendLabel {
+                kind: "cpu",
+                #[cfg(feature = "gpu")]
+                adapter: None,
+            },
+            #[cfg(feature = "gpu")]
+            Backend::Gpu(ctx) => BackendLabel {
+                kind: "gpu",
+                adapter: Some(ctx.adapter.clone()),
+            },
+        }
+    }
+
+    /// Whether this backend uploads its sources (a stage of its own).
+    #[must_use]
+    pub fn uploads(&self) -> bool {
+        !matches!(self, Backend::Cpu)
+    }
+
+    /// Level 0 (the box resample of the whole probe) and, in the same pass, the source
+    /// (the probe with the `sparse` texels black; `None` without a mask), at face `size`.
+    ///
+    /// # Errors
+    /// [`Error::Gpu`] if the device fails.
+    pub fn area_resample_masked(
+        &self,
+        probe: &Equirect,
+        size: u32,
+        sparse: Option<&[bool]>,
+        rule: AreaRule,
+    ) -> Result<(Cubemap, Option<Cubemap>)> {
+        match self {
+            Backend::Cpu => Ok(cpu::resample::area_resample_masked(
+                probe, size, sparse, rule,
+            )),
+            #[cfg(feature = "gpu")]
+            Backend::Gpu(ctx) => {
+                let Some(mut part) =
+                    gpu::resample::area_resample_masked(ctx, probe, size, sparse, rule)?
+                else {
+                    // A case the kernel does not take: the CPU twin, with the same result.
+                    return Ok(cpu::resample::area_resample_masked(
+                        probe, size, sparse, rule,
+                    ));
+                };
+                // The polar texels the kernel leaves, by the CPU twin.
+                let rest = cpu::resample::area_resample_at(probe, size, sparse, rule, &part.polar);
+                for (&k, (f, r)) in part.polar.iter().zip(rest) {
+                    part.level0.texels[k as usize] = f;
+                    part.source.texels[k as usize] = r;
+                }
+                Ok((part.level0, sparse.map(|_| part.source)))
+            }
+        }
+    }
+
+    /// The sources of the specular and irradiance stages (uploaded once on the GPU).
+    ///
+    /// # Errors
+    /// [`Error::Gpu`] if a buffer exceeds the adapter's limits.
+    pub fn sources<'a>(
+        &self,
+        pyramid: &'a SourcePyramid,
+        sun: &'a SourceSet,
+    ) -> Result<Sources<'a>> {
+        Ok(Sources {
+            pyramid,
+            sun,
+            #[cfg(feature = "gpu")]
+            resident: match self {
+                Backend::Cpu => None,
+                Backend::Gpu(ctx) => Some(gpu::specular::GpuSources::new(ctx, pyramid, sun)?),
+            },
+        })
+    }
+
+    /// One specular mip >= 1.
+    ///
+    /// # Errors
+    /// [`Error::Gpu`] if the device fails or a limit is exceeded.
+    pub fn prefilter_level(
+        &self,
+        src: &Sources<'_>,
+        level: &SpecularLevel,
+        fast: &FastLevel,
+    ) -> Result<Cubemap> {
+        match self {
+            Backend::Cpu => Ok(cpu::specular::prefilter_level(
+                src.pyramid,
+                src.sun,
+                level,
+                fast,
+            )),
+            #[cfg(feature = "gpu")]
+            Backend::Gpu(ctx) => {
+                gpu::specular::prefilter_level(ctx, src.resident()?, src.pyramid, level, fast)
+            }
+        }
+    }
+
+    /// The irradiance cube of face `size`.
+    ///
+    /// # Errors
+    /// [`Error::Gpu`] if the device fails or a limit is exceeded.
+    pub fn irradiance(&self, src: &Sources<'_>, size: u32, plan: &FastPlan) -> Result<Cubemap> {
+        match self {
+            Backend::Cpu => Ok(cpu::specular::irradiance(src.pyramid, src.sun, size, plan)),
+            #[cfg(feature = "gpu")]
+            Backend::Gpu(ctx) => {
+                gpu::specular::irradiance(ctx, src.resident()?, src.pyramid, size, plan)
+            }
+        }
+    }
+
+    /// The exact SH9 coefficients (contract basis, cosine convolution and 1/pi applied).
+    ///
+    /// # Errors
+    /// [`Error::Gpu`] if the device fails.
+    pub fn sh9(&self, probe: &Equirect) -> Result<[[f64; 3]; 9]> {
+        match self {
+            Backend::Cpu => Ok(cpu::sh9::sh9_exact(probe)),
+            #[cfg(feature = "gpu")]
+            Backend::Gpu(ctx) => gpu::sh9::sh9_exact(ctx, probe),
+        }
+    }
+
+    /// A split-sum LUT.
+    ///
+    /// # Errors
+    /// [`Error::Gpu`] if the device fails.
+    pub fn brdf_lut(&self, plan: &LutPlan) -> Result<BrdfLut> {
+        match self {
+            Backend::Cpu => Ok(cpu::brdf_lut::brdf_lut(plan)),
+            #[cfg(feature = "gpu")]
+            Backend::Gpu(ctx) => gpu::brdf_lut::brdf_lut(ctx, plan),
+        }
+    }
+}
+
+#[cfg(feature = "gpu")]
+impl Sources<'_> {
+    fn resident(&self) -> Result<&gpu::specular::GpuSources> {
+        self.resident.as_ref().ok_or_else(|| Error::Gpu {
+            reason: "the sources were prepared for another backend".into(),
+        })
     }
 }

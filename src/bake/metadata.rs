@@ -1,7 +1,7 @@
 //! The key-value metadata every output carries (contract, "Metadata every output
 //! carries"). Keys outside the reserved `KTX` prefix are namespaced `iblbake.`.
 
-use crate::bake::lut::LutPlan;
+use crate::plan::lut::LutPlan;
 use std::collections::BTreeMap;
 
 /// Metadata of a LUT file: producer, quantity, variant, axes, channel meanings and the

@@ -1,10 +1,187 @@
-//! The backend-independent plan: every decision that is not per-texel (sizes, sample
-//! sets, roughness per mip) is made here once, and every backend runs it.
+//! The bake driver: one probe file into one output folder, passing each layer once and
+//! downwards: `io` reads and decodes the probe, `bake::probe` checks it against the
+//! contract, `bake::compute` runs the settings' plans on the opened backend, and
+//! `bake::write` encodes and writes the products through `io`.
 
-pub mod fast;
-pub mod lut;
+pub mod compute;
+pub mod lut_cache;
 pub mod manifest;
 pub mod metadata;
-pub mod pipeline;
-pub mod plan;
 pub mod probe;
+pub mod stage;
+pub mod write;
+
+use crate::backend::{Backend, BackendLabel};
+use crate::bake::compute::BakeProducts;
+use crate::bake::probe::ProbeReport;
+use crate::bake::stage::{Progress, Stage, StageClock};
+use crate::bake::write::WrittenFile;
+use crate::plan::settings::BakeSettings;
+use crate::{Error, Result};
+use sha2::{Digest, Sha256};
+use std::path::Path;
+
+/// sha256 of `bytes`, hex.
+#[must_use]
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// What `iblbake bake --json` prints: the files, their sizes, the stage times and the
+/// warnings of one bake (fields in the order they are printed).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct BakeSummary {
+    /// The backend the cubes were computed on.
+    pub backend: BackendLabel,
+    /// The files written.
+    pub files: Vec<WrittenFile>,
+    /// The probe file.
+    pub probe: String,
+    /// What preparing the probe changed.
+    pub probe_report: ProbeReport,
+    /// The settings, as in the metadata.
+    pub settings: String,
+    /// sha256 of the probe file.
+    pub source_sha256: String,
+    /// (stage, seconds), in order.
+    pub stage_seconds: Vec<(String, f64)>,
+    /// Warnings (f16 overflow, clamped negatives), one line each.
+    pub warnings: Vec<String>,
+}
+
+/// One whole bake, as `iblbake bake` and `iblbake bench` run it.
+#[derive(Clone, Debug)]
+pub struct BakeRun {
+    /// The products (empty when the folder was up to date).
+    pub products: BakeProducts,
+    /// (stage, seconds), from [`Stage::Decode`] to [`Stage::Write`].
+    pub stages: Vec<(Stage, f64)>,
+    /// The summary.
+    pub summary: BakeSummary,
+    /// Whether the folder already held this bake, intact, so nothing was computed.
+    pub up_to_date: bool,
+}
+
+/// What a bake is asked to do.
+#[derive(Clone, Copy, Debug)]
+pub struct BakeJob<'a> {
+    /// The probe file.
+    pub probe: &'a Path,
+    /// The output folder: created, or replaced whole by the new set.
+    pub output: &'a Path,
+    /// The validated settings.
+    pub settings: &'a BakeSettings,
+    /// Where the kernels run.
+    pub backend: &'a Backend,
+    /// The LUT cache folder, if any.
+    pub lut_cache: Option<&'a Path>,
+    /// Skip the bake when the folder holds this very bake, intact.
+    pub incremental: bool,
+}
+
+/// What a bake reports while it runs.
+#[derive(Clone, Copy, Debug)]
+pub enum Event<'a> {
+    /// Another bake into the same folder holds its lock; this one waits for it.
+    Waiting(&'a Path),
+    /// A stage finished.
+    Progress(Progress),
+}
+
+/// The stamp of a bake: everything its bytes depend on (compared whole by an
+/// incremental bake).
+fn stamp(settings: &BakeSettings, backend: &Backend, source_hash: &str) -> serde_json::Value {
+    serde_json::json!({
+        "producer": crate::PRODUCER,
+        "probe_sha256": source_hash,
+        "settings": settings.describe(),
+        "backend": backend.label(),
+    })
+}
+
+/// Reads, checks and bakes the probe into the output folder as one set (written into a
+/// sibling temporary folder and swapped in whole, `io::output_set`); `events` hears
+/// each stage as it completes. The LUTs come from the cache when given (built by the
+/// CPU kernel, so a bake's bytes never depend on the backend).
+///
+/// # Errors
+/// Any error of the steps, naming the file concerned; the folder then still holds its
+/// previous set (or nothing, if it had none).
+pub fn run(job: &BakeJob<'_>, events: &dyn Fn(Event<'_>)) -> Result<BakeRun> {
+    let BakeJob {
+        probe,
+        output,
+        settings,
+        backend,
+        lut_cache,
+        incremental,
+    } = *job;
+    let progress = |p: Progress| events(Event::Progress(p));
+    let mut clock = StageClock::new(Stage::planned(settings, backend).len(), &progress);
+    let set = crate::io::output_set::SetWriter::begin(output, &|| events(Event::Waiting(output)))?;
+    // The probe is read once: its bytes are hashed and decoded.
+    let bytes = std::fs::read(probe).map_err(|e| Error::io(probe, e))?;
+    let source_hash = sha256_hex(&bytes);
+    let stamp = stamp(settings, backend, &source_hash);
+    let summary = |files, probe_report, warnings, stages: &[(Stage, f64)]| BakeSummary {
+        backend: backend.describe(),
+        files,
+        probe: probe.display().to_string(),
+        probe_report,
+        settings: settings.describe(),
+        source_sha256: source_hash.clone(),
+        stage_seconds: stages.iter().map(|(s, t)| (s.to_string(), *t)).collect(),
+        warnings,
+    };
+    if incremental {
+        if let Some(record) = crate::io::output_set::read_record(output) {
+            if record.stamp == stamp && crate::io::output_set::is_intact(output, &record) {
+                let files = record
+                    .files
+                    .iter()
+                    .map(|f| WrittenFile {
+                        name: f.name.clone(),
+                        bytes: f.bytes,
+                    })
+                    .collect();
+                return Ok(BakeRun {
+                    products: BakeProducts::default(),
+                    summary: summary(files, ProbeReport::default(), Vec::new(), &[]),
+                    stages: Vec::new(),
+                    up_to_date: true,
+                });
+            }
+        }
+    }
+    let mut equirect = crate::io::decode_probe(probe, &bytes)?;
+    drop(bytes);
+    let probe_report = probe::prepare(&mut equirect, probe, settings.sanitize)?;
+    clock.done(Stage::Decode);
+    let luts = |p: &crate::plan::lut::LutPlan| {
+        lut_cache::load_or_build(lut_cache, p, || crate::backend::cpu::brdf_lut::brdf_lut(p))
+    };
+    let products = compute::compute(&equirect, settings, backend, &luts, &mut clock)?;
+    drop(equirect);
+    let label = backend.label();
+    let (files, mut warnings) =
+        write::write_bake(set.path(), &products, settings, &label, &source_hash)?;
+    set.commit(stamp.clone())?;
+    clock.done(Stage::Write);
+    if probe_report.negatives_clamped > 0 {
+        warnings.push(format!(
+            "{}: {} negative channel values clamped to 0",
+            probe.display(),
+            probe_report.negatives_clamped
+        ));
+    }
+    let stages = clock.stages;
+    Ok(BakeRun {
+        products,
+        summary: summary(files, probe_report, warnings, &stages),
+        stages,
+        up_to_date: false,
+    })
+}

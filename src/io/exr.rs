@@ -8,14 +8,14 @@ use std::path::Path;
 
 const FORMAT: &str = "OpenEXR";
 
-/// Reads the first RGB(A) layer of an EXR file at full resolution.
+/// Decodes the first RGB(A) layer of an EXR file's bytes at full resolution; `path`
+/// names it in errors.
 ///
 /// # Errors
-/// [`Error::Decode`] naming the file if it is not a readable EXR or has no R, G, B
-/// channels; [`Error::Io`] if it cannot be read.
-pub fn read(path: &Path) -> Result<Equirect> {
+/// [`Error::Decode`](crate::Error::Decode) naming the file if it is not a readable EXR
+/// or has no R, G, B channels.
+pub fn decode(path: &Path, bytes: &[u8]) -> Result<Equirect> {
     use exr::prelude::*;
-    let bytes = std::fs::read(path).map_err(|e| crate::Error::io(path, e))?;
     let err = |reason: String| crate::Error::Decode {
         path: path.to_path_buf(),
         format: FORMAT,
@@ -40,7 +40,7 @@ pub fn read(path: &Path) -> Result<Equirect> {
         .first_valid_layer()
         .all_attributes()
         .non_parallel()
-        .from_buffered(std::io::Cursor::new(&bytes))
+        .from_buffered(std::io::Cursor::new(bytes))
         .map_err(|e| err(e.to_string()))?;
     let size = image.layer_data.size;
     let (_, texels, channels) = image.layer_data.channel_data.pixels;

@@ -8,81 +8,18 @@
 use crate::{Error, Result};
 use std::collections::BTreeMap;
 
-/// The pixel formats the writer encodes (values are `VkFormat`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum KtxFormat {
-    /// VK_FORMAT_R16G16_SFLOAT.
-    Rg16f = 83,
-    /// VK_FORMAT_R16G16B16A16_SFLOAT.
-    Rgba16f = 97,
-    /// VK_FORMAT_R32G32_SFLOAT.
-    Rg32f = 103,
-    /// VK_FORMAT_R32G32B32A32_SFLOAT.
-    Rgba32f = 109,
-    /// VK_FORMAT_B10G11R11_UFLOAT_PACK32.
-    B10g11r11 = 122,
-    /// VK_FORMAT_E5B9G9R9_UFLOAT_PACK32.
-    Rgb9e5 = 123,
-}
+pub use crate::texture::format::PixelFormat as KtxFormat;
 
-impl KtxFormat {
-    /// The `VkFormat` enumerant.
-    #[must_use]
-    pub fn vk_format(self) -> u32 {
-        self as u32
-    }
-
-    /// Channels the encoder reads per texel (2 for RG formats, 4 otherwise; the packed
-    /// RGB formats ignore the 4th).
-    #[must_use]
-    pub fn input_channels(self) -> usize {
-        match self {
-            KtxFormat::Rg16f | KtxFormat::Rg32f => 2,
-            _ => 4,
-        }
-    }
-
-    /// Bytes per texel.
-    #[must_use]
-    pub fn texel_bytes(self) -> usize {
-        match self {
-            KtxFormat::Rg16f | KtxFormat::B10g11r11 | KtxFormat::Rgb9e5 => 4,
-            KtxFormat::Rgba16f | KtxFormat::Rg32f => 8,
-            KtxFormat::Rgba32f => 16,
-        }
-    }
-
-    /// The header's typeSize: the size of the data type that byte-swapping works on.
-    #[must_use]
-    pub fn type_size(self) -> u32 {
-        match self {
-            KtxFormat::Rg16f | KtxFormat::Rgba16f => 2,
-            _ => 4,
-        }
-    }
-
-    /// The name used on the command line and in messages.
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            KtxFormat::Rg16f => "rg16f",
-            KtxFormat::Rgba16f => "rgba16f",
-            KtxFormat::Rg32f => "rg32f",
-            KtxFormat::Rgba32f => "rgba32f",
-            KtxFormat::B10g11r11 => "b10g11r11",
-            KtxFormat::Rgb9e5 => "rgb9e5",
-        }
-    }
-
-    /// The largest finite value the format stores.
-    #[must_use]
-    pub fn max_value(self) -> f32 {
-        match self {
-            KtxFormat::Rg16f | KtxFormat::Rgba16f => 65504.0,
-            KtxFormat::Rg32f | KtxFormat::Rgba32f => f32::MAX,
-            KtxFormat::B10g11r11 => 64512.0, // the 10-bit blue channel's maximum (11-bit: 65024)
-            KtxFormat::Rgb9e5 => 65408.0,
-        }
+/// The `VkFormat` enumerant of a pixel format.
+#[must_use]
+pub fn vk_format(format: KtxFormat) -> u32 {
+    match format {
+        KtxFormat::Rg16f => 83,      // VK_FORMAT_R16G16_SFLOAT
+        KtxFormat::Rgba16f => 97,    // VK_FORMAT_R16G16B16A16_SFLOAT
+        KtxFormat::Rg32f => 103,     // VK_FORMAT_R32G32_SFLOAT
+        KtxFormat::Rgba32f => 109,   // VK_FORMAT_R32G32B32A32_SFLOAT
+        KtxFormat::B10g11r11 => 122, // VK_FORMAT_B10G11R11_UFLOAT_PACK32
+        KtxFormat::Rgb9e5 => 123,    // VK_FORMAT_E5B9G9R9_UFLOAT_PACK32
     }
 }
 
@@ -172,7 +109,7 @@ pub fn encode(tex: &KtxTexture) -> Result<(Vec<u8>, EncodeReport)> {
     out.extend_from_slice(&IDENTIFIER);
     let faces_square = tex.faces;
     for v in [
-        tex.format.vk_format(),
+        vk_format(tex.format),
         tex.format.type_size(),
         tex.width,
         tex.height,

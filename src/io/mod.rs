@@ -1,43 +1,45 @@
-//! The only module that touches files and formats: probe decoders, container encoders
-//! and atomic writes.
+//! Codecs and atomic writes, nothing else: probe decoders (Radiance, OpenEXR), the
+//! container encoders (KTX2, PNG, EXR) and the atomic file writer. No orchestration:
+//! what to write where is decided by `bake`.
 
 pub mod atomic;
-pub mod bake;
-pub mod bench;
 pub mod exr;
 pub mod hdr;
 pub mod ktx2;
-pub mod lut_cache;
-pub mod plot;
+pub mod output_set;
 pub mod png;
 
-use crate::texture::Equirect;
+use crate::texture::{Equirect, PixelFormat};
 use crate::{Error, Result};
 use std::path::Path;
 
-/// Reads a probe, choosing the decoder from the file's magic bytes (not its name).
+/// Reads and decodes a probe file ([`decode_probe`]).
 ///
 /// # Errors
-/// [`Error::Io`] if it cannot be read, [`Error::UnsupportedFormat`] if it is neither
-/// Radiance nor OpenEXR, [`Error::Decode`] if it is corrupt.
+/// [`Error::Io`] if it cannot be read, else as [`decode_probe`].
 pub fn read_probe(path: &Path) -> Result<Equirect> {
-    let mut head = [0u8; 4];
-    {
-        use std::io::Read;
-        let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-        let n = f.read(&mut head).map_err(|e| Error::io(path, e))?;
-        if n < 2 {
-            return Err(Error::Decode {
-                path: path.to_path_buf(),
-                format: "probe",
-                reason: "file is empty or truncated".into(),
-            });
-        }
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    decode_probe(path, &bytes)
+}
+
+/// Decodes a probe file's bytes, choosing the decoder from the magic bytes (not the
+/// name); `path` names it in errors.
+///
+/// # Errors
+/// [`Error::UnsupportedFormat`] if it is neither Radiance nor OpenEXR,
+/// [`Error::Decode`] if it is corrupt.
+pub fn decode_probe(path: &Path, bytes: &[u8]) -> Result<Equirect> {
+    if bytes.len() < 2 {
+        return Err(Error::Decode {
+            path: path.to_path_buf(),
+            format: "probe",
+            reason: "file is empty or truncated".into(),
+        });
     }
-    if head == [0x76, 0x2f, 0x31, 0x01] {
-        exr::read(path)
-    } else if head.starts_with(b"#?") {
-        hdr::read(path)
+    if bytes.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
+        exr::decode(path, bytes)
+    } else if bytes.starts_with(b"#?") {
+        hdr::decode(path, bytes)
     } else {
         Err(Error::UnsupportedFormat {
             path: path.to_path_buf(),
@@ -91,7 +93,7 @@ pub fn write_lut(
     path: &Path,
     lut: &crate::texture::BrdfLut,
     metadata: &std::collections::BTreeMap<String, String>,
-    format: ktx2::KtxFormat,
+    format: PixelFormat,
     zstd_level: Option<i32>,
 ) -> Result<u64> {
     let pairs: Vec<(String, String)> = metadata

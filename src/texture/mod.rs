@@ -2,8 +2,10 @@
 
 pub mod cubemap;
 pub mod equirect;
+pub mod format;
 pub mod lut;
 
 pub use cubemap::Cubemap;
 pub use equirect::{Equirect, ProbeStats};
-pub use lut::BrdfLut;
+pub use format::{CubeFormat, LutFormat, PixelFormat};
+pub use lut::{BrdfLut, LutVariant};

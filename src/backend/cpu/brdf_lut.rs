@@ -1,10 +1,10 @@
-//! CPU kernel of the split-sum LUT (plan and derivation in `bake::lut`).
+//! CPU kernel of the split-sum LUT (plan and derivation in `plan::lut`).
 
-use crate::bake::lut::{Distribution, LutPlan, LutSamples, LutVariant};
 use crate::math::brdf::{
     charlie_polar_cdf, d_charlie, d_ggx, fresnel_weight, g1_schlick, g1_smith, g2_smith_correlated,
     ggx_polar_cdf, sample_charlie_polar, sample_ggx_polar, v_ashikhmin,
 };
+use crate::plan::lut::{Distribution, LutPlan, LutSamples, LutVariant};
 use crate::texture::BrdfLut;
 use rayon::prelude::*;
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};

@@ -7,11 +7,11 @@
 )]
 
 use crate::backend::cpu::cube_from_directions;
-use crate::bake::plan::SpecularLevel;
 use crate::math::brdf::d_ggx;
 use crate::math::direction::equirect_direction;
 use crate::math::sh::{sh9_basis, IRRADIANCE_BAND_FACTOR};
 use crate::math::solid_angle::equirect_texel_solid_angle;
+use crate::plan::specular::SpecularLevel;
 use crate::texture::{Cubemap, Equirect};
 use glam::DVec3;
 use rayon::prelude::*;

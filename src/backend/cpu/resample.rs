@@ -6,10 +6,10 @@
     reason = "per-channel loops mirror the WGSL kernel"
 )]
 
-use crate::bake::fast::AreaRule;
 use crate::math::direction::{direction_to_equirect_texel, CubeFace, EquirectLocator};
 use crate::math::polygon::Polygon;
 use crate::math::solid_angle::face_area_integral;
+use crate::plan::fast::AreaRule;
 use crate::texture::{Cubemap, Equirect};
 use rayon::prelude::*;
 use std::f64::consts::PI;

@@ -2,7 +2,7 @@
 //! `backend::cpu::brdf_lut`), from the same plan and lattice pairs.
 
 use crate::backend::gpu::GpuContext;
-use crate::bake::lut::{LutPlan, LutVariant};
+use crate::plan::lut::{LutPlan, LutVariant};
 use crate::texture::BrdfLut;
 use crate::Result;
 

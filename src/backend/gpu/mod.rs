@@ -5,7 +5,7 @@
 //!
 //! Every decision that is not per texel (roughness per mip, the near/far split per
 //! tile, the sparse set, the source pyramid) comes from the shared plan
-//! (`bake::fast`); the kernels differ from the CPU's only in summation order (one
+//! (`plan::fast`); the kernels differ from the CPU's only in summation order (one
 //! sequential sum per invocation instead of 8 lanes), so they agree to f32 rounding.
 
 pub mod brdf_lut;

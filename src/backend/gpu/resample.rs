@@ -3,9 +3,8 @@
 //! Texels within ~5.7 deg of a pole come back unfinished and are done by the CPU twin's
 //! sub-cells, as the CPU itself does them.
 
-use crate::backend::cpu::resample as cpu;
 use crate::backend::gpu::GpuContext;
-use crate::bake::fast::AreaRule;
+use crate::plan::fast::AreaRule;
 use crate::texture::{Cubemap, Equirect};
 use crate::Result;
 
@@ -31,9 +30,21 @@ pub struct Params {
     pub pad2: u32,
 }
 
-/// `backend::cpu::resample::area_resample_masked` on the GPU. Rules the kernel does not
-/// take (sub-cells only, more than 2 chords), faces under 8 texels and probes over one
-/// storage binding run on the CPU twin, with the same result.
+/// What the kernel computed: level 0 and the source, except the texels in `polar`
+/// (indices face-major, row-major), which the CPU twin finishes
+/// (`backend::cpu::resample::area_resample_at`; `Backend` joins the two).
+pub struct GpuResample {
+    /// Level 0, the polar texels unfinished.
+    pub level0: Cubemap,
+    /// The source (without the sparse set), the polar texels unfinished.
+    pub source: Cubemap,
+    /// The texels within ~5.7 deg of a pole.
+    pub polar: Vec<u32>,
+}
+
+/// `backend::cpu::resample::area_resample_masked` on the GPU, or `None` for the cases
+/// the kernel does not take (sub-cells only, more than 2 chords, faces under 8 texels,
+/// probes over one storage binding), which the CPU twin runs with the same result.
 ///
 /// # Errors
 /// [`Error::Gpu`](crate::Error::Gpu) if the device fails.
@@ -43,13 +54,13 @@ pub fn area_resample_masked(
     size: u32,
     sparse: Option<&[bool]>,
     rule: AreaRule,
-) -> Result<(Cubemap, Option<Cubemap>)> {
+) -> Result<Option<GpuResample>> {
     let probe_bytes = u64::from(probe.width) * u64::from(probe.height) * 16;
     if !(1..=2).contains(&rule.segments)
         || size < 8
         || ctx.check_binding("the probe", probe_bytes).is_err()
     {
-        return Ok(cpu::area_resample_masked(probe, size, sparse, rule));
+        return Ok(None);
     }
     let texels: Vec<[f32; 4]> = probe
         .texels
@@ -122,24 +133,21 @@ pub fn area_resample_masked(
     drop(keep);
     let full_v: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&full_bytes);
     let rest_v: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&rest_bytes);
-    let mut level0 = Cubemap {
+    let level0 = Cubemap {
         size,
         texels: full_v.iter().map(|v| [v[0], v[1], v[2]]).collect(),
     };
-    let mut source = Cubemap {
+    let source = Cubemap {
         size,
         texels: rest_v.iter().map(|v| [v[0], v[1], v[2]]).collect(),
     };
-    // The polar texels, by the CPU twin.
-    let todo: Vec<u32> = (0..full_v.len() as u32)
+    // The kernel marks a texel it left (a polar one) with w = 0.
+    let polar: Vec<u32> = (0..full_v.len() as u32)
         .filter(|&k| full_v[k as usize][3] == 0.0)
         .collect();
-    for (&k, (f, r)) in todo
-        .iter()
-        .zip(cpu::area_resample_at(probe, size, sparse, rule, &todo))
-    {
-        level0.texels[k as usize] = f;
-        source.texels[k as usize] = r;
-    }
-    Ok((level0, sparse.map(|_| source)))
+    Ok(Some(GpuResample {
+        level0,
+        source,
+        polar,
+    }))
 }

@@ -2,8 +2,8 @@
 //! sums on the device, in chunks of rows that fit one storage binding, then the same
 //! f64 `combine` as the CPU.
 
-use crate::backend::cpu::sh9::{combine, phi_integrals, RowSums};
 use crate::backend::gpu::GpuContext;
+use crate::math::sh::{combine, phi_integrals, RowSums};
 use crate::texture::Equirect;
 use crate::Result;
 

@@ -3,10 +3,10 @@
 //! uploaded once and stay resident while every mip and the irradiance are computed;
 //! only the finished faces are read back.
 
-use crate::backend::cpu::specular::{SourcePyramid, SourceSet};
 use crate::backend::gpu::GpuContext;
-use crate::bake::fast::{index_runs, tiles_per_side, FastLevel, FastPlan};
-use crate::bake::plan::SpecularLevel;
+use crate::plan::fast::{index_runs, tiles_per_side, FastLevel, FastPlan};
+use crate::plan::source::{SourcePyramid, SourceSet};
+use crate::plan::specular::SpecularLevel;
 use crate::texture::Cubemap;
 use crate::Result;
 

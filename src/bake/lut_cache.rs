@@ -5,8 +5,8 @@
 //! of them: a damaged or foreign file is ignored and rebuilt, never trusted. Outputs are
 //! byte-identical with and without the cache.
 
-use crate::bake::lut::LutPlan;
 use crate::io::atomic::write_atomic;
+use crate::plan::lut::LutPlan;
 use crate::texture::BrdfLut;
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};

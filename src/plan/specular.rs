@@ -3,10 +3,11 @@
 
 use crate::{Error, Result};
 use std::fmt;
-use std::str::FromStr;
 
 /// How mip level m of M maps to perceptual roughness r.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum RoughnessMapping {
     /// The contract's default: r = m / (M - 1).
     Linear,
@@ -53,21 +54,6 @@ impl fmt::Display for RoughnessMapping {
     }
 }
 
-impl FromStr for RoughnessMapping {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "linear" => Ok(RoughnessMapping::Linear),
-            "filament" => Ok(RoughnessMapping::Filament),
-            _ => Err(Error::invalid(
-                "--roughness-map",
-                s,
-                "expected linear or filament",
-            )),
-        }
-    }
-}
-
 /// One specular mip.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SpecularLevel {
@@ -97,7 +83,7 @@ impl SpecularPlan {
     /// or a `min_face` above `face_size`.
     pub fn new(face_size: u32, min_face: u32, mapping: RoughnessMapping) -> Result<Self> {
         for (name, v) in [("--size", face_size), ("--min-face", min_face)] {
-            if !v.is_power_of_two() || v > crate::bake::lut::MAX_SIZE {
+            if !v.is_power_of_two() || v > crate::plan::lut::MAX_SIZE {
                 return Err(Error::invalid(
                     name,
                     v,

@@ -10,8 +10,8 @@
 //! The brightest probe texels (a sun) are taken out of the source and summed exactly at
 //! the probe's own resolution, so no firefly or lost energy comes from them.
 
-use crate::bake::plan::SpecularPlan;
 use crate::math::direction::{cube_texel_direction, CubeFace};
+use crate::plan::specular::SpecularPlan;
 use rayon::prelude::*;
 
 /// How level 0's box (area) resample integrates the probe over a cube texel.

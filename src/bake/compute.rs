@@ -1,0 +1,112 @@
+//! The computation of every asked-for product in memory, stage by stage, on the opened
+//! backend (writing them is `bake::write`).
+
+use crate::backend::cpu::reference;
+use crate::backend::Backend;
+use crate::bake::stage::{Stage, StageClock};
+use crate::plan::lut::LutPlan;
+use crate::plan::settings::{BakeSettings, Output, Quality};
+use crate::texture::{BrdfLut, Cubemap, Equirect};
+use crate::Result;
+
+/// What the bake computed.
+#[derive(Clone, Debug, Default)]
+pub struct BakeProducts {
+    /// Specular mips, level 0 first.
+    pub specular: Vec<Cubemap>,
+    /// The irradiance cube.
+    pub irradiance: Option<Cubemap>,
+    /// SH9 irradiance coefficients (contract basis), RGB.
+    pub sh9: Option<[[f64; 3]; 9]>,
+    /// The LUTs of `settings.luts`, in order.
+    pub luts: Vec<BrdfLut>,
+}
+
+/// Computes every asked-for product of a prepared probe on `backend`; `clock` times and
+/// reports each stage as it completes; `lut_source` provides each LUT (built, or from a
+/// cache of the CPU kernel's results, so a bake's bytes never depend on the backend).
+///
+/// # Errors
+/// [`crate::Error::InvalidParameter`] for a reference bake too large to finish in
+/// minutes (with the estimate); [`crate::Error::Gpu`] if the device fails.
+pub fn compute(
+    probe: &Equirect,
+    settings: &BakeSettings,
+    backend: &Backend,
+    lut_source: &dyn Fn(&LutPlan) -> BrdfLut,
+    clock: &mut StageClock<'_>,
+) -> Result<BakeProducts> {
+    let outs = &settings.outputs;
+    let plan = &settings.plan;
+    let mut p = BakeProducts::default();
+    match (settings.quality, &settings.fast) {
+        (Quality::Reference, _) => {
+            settings.check_reference_budget(probe.width, probe.height)?;
+            if outs.has(Output::Specular) {
+                p.specular
+                    .push(reference::area_resample(probe, settings.face_size));
+                clock.done(Stage::Specular { level: 0, r: 0.0 });
+                for (m, level) in plan.levels.iter().enumerate().skip(1) {
+                    p.specular.push(reference::specular(probe, level));
+                    clock.done(Stage::Specular {
+                        level: m,
+                        r: level.perceptual_roughness,
+                    });
+                }
+            }
+            if outs.has(Output::Irradiance) {
+                p.irradiance = Some(reference::irradiance(probe, settings.irradiance_size));
+                clock.done(Stage::Irradiance);
+            }
+        }
+        (_, Some(fast)) => {
+            let (sparse, sun) = crate::plan::source::split_sun(probe, fast);
+            // One pass of footprint lookups gives both the output's level 0 (the whole
+            // probe) and the source (the probe without the sparse set), at the level-0
+            // size when specular is asked for; the source pyramid is merged down from it.
+            let top = if outs.has(Output::Specular) {
+                settings.face_size
+            } else {
+                fast.source_size
+            };
+            let (level0, rest) =
+                backend.area_resample_masked(probe, top, Some(&sparse), fast.area)?;
+            let pyramid = crate::plan::source::SourcePyramid::from_cube(
+                &rest.unwrap_or_else(|| Cubemap::new(top)),
+                fast.source_size,
+            );
+            clock.done(Stage::Level0AndSource { sparse: sun.len() });
+            let sources = backend.sources(&pyramid, &sun)?;
+            if backend.uploads() {
+                clock.done(Stage::Upload);
+            }
+            if outs.has(Output::Specular) {
+                p.specular.push(level0);
+                clock.done(Stage::Specular { level: 0, r: 0.0 });
+                for (m, level) in plan.levels.iter().enumerate().skip(1) {
+                    p.specular
+                        .push(backend.prefilter_level(&sources, level, &fast.levels[m])?);
+                    clock.done(Stage::Specular {
+                        level: m,
+                        r: level.perceptual_roughness,
+                    });
+                }
+            }
+            if outs.has(Output::Irradiance) {
+                p.irradiance =
+                    Some(backend.irradiance(&sources, settings.irradiance_size, fast)?);
+                clock.done(Stage::Irradiance);
+            }
+        }
+        (_, None) => {}
+    }
+    if settings.needs_sh9() {
+        p.sh9 = Some(backend.sh9(probe)?);
+        clock.done(Stage::Sh9);
+    }
+    for plan in &settings.luts {
+        p.luts.push(lut_source(plan));
+        clock.done(Stage::Lut(plan.variant));
+    }
+    Ok(p)
+}

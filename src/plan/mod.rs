@@ -1,0 +1,9 @@
+//! The backend-independent plan: every decision that is not per texel (the settings and
+//! their validation, sizes, roughness per mip, sample sets, the sparse set and the
+//! source pyramid) is made here once, and every backend runs it.
+
+pub mod fast;
+pub mod lut;
+pub mod settings;
+pub mod source;
+pub mod specular;

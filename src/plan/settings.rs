@@ -1,0 +1,314 @@
+//! The bake's settings: the options a user gives (closed sets as enums, defaults in one
+//! place, [`BakeOptions::default`]), validated once by [`BakeSettings::build`] into the
+//! settings the bake runs, which own every plan derived from them.
+
+use crate::plan::fast::{FastKnobs, FastPlan, Preset};
+use crate::plan::lut::{LutPlan, LutVariant};
+use crate::plan::specular::{RoughnessMapping, SpecularPlan};
+use crate::texture::{CubeFormat, PixelFormat};
+use crate::{Error, Result};
+use std::collections::BTreeSet;
+
+/// One thing `bake` can produce (`--outputs`).
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "kebab-case")]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum Output {
+    /// specular.ktx2
+    Specular,
+    /// irradiance.ktx2
+    Irradiance,
+    /// sh9.json
+    Sh,
+    /// brdf_schlick.{png,ktx2}, brdf_smith.{png,ktx2}
+    Lut,
+    /// ibl.gltf.json, ibl.x3d
+    Manifest,
+}
+
+impl Output {
+    /// Every output, in `--outputs` order.
+    pub const ALL: [Output; 5] = [
+        Output::Specular,
+        Output::Irradiance,
+        Output::Sh,
+        Output::Lut,
+        Output::Manifest,
+    ];
+
+    /// The `--outputs` name.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Output::Specular => "specular",
+            Output::Irradiance => "irradiance",
+            Output::Sh => "sh",
+            Output::Lut => "lut",
+            Output::Manifest => "manifest",
+        }
+    }
+}
+
+/// A set of outputs.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct OutputSet(pub BTreeSet<Output>);
+
+impl OutputSet {
+    /// Whether `o` is asked for.
+    #[must_use]
+    pub fn has(&self, o: Output) -> bool {
+        self.0.contains(&o)
+    }
+}
+
+/// `--quality` as the user names it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum QualityName {
+    /// The fast path's fastest preset.
+    Draft,
+    /// The fast path's default preset (the knee of the measured front).
+    Default,
+    /// The fast path's most accurate preset.
+    High,
+    /// f64 brute force over every probe texel (small probes).
+    Reference,
+}
+
+impl From<QualityName> for Quality {
+    fn from(q: QualityName) -> Self {
+        match q {
+            QualityName::Draft => Quality::Fast(Preset::Draft),
+            QualityName::Default => Quality::Fast(Preset::Default),
+            QualityName::High => Quality::Fast(Preset::High),
+            QualityName::Reference => Quality::Reference,
+        }
+    }
+}
+
+/// How the integrals are evaluated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Quality {
+    /// The fast path with one of its presets (`plan::fast`).
+    Fast(Preset),
+    /// The fast path with explicit knobs (`iblbake bench`).
+    Custom(FastKnobs),
+    /// f64 brute force over every probe texel (`backend::cpu::reference`).
+    Reference,
+}
+
+impl Quality {
+    /// Name on the command line.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Quality::Fast(p) => p.name(),
+            Quality::Custom(_) => "custom",
+            Quality::Reference => "reference",
+        }
+    }
+
+    /// The fast path's knobs; `None` for the reference.
+    #[must_use]
+    pub fn knobs(self) -> Option<FastKnobs> {
+        match self {
+            Quality::Fast(p) => Some(p.knobs()),
+            Quality::Custom(k) => Some(k),
+            Quality::Reference => None,
+        }
+    }
+}
+
+/// Default specular level-0 face size.
+pub const DEFAULT_FACE: u32 = 256;
+/// Default smallest specular face.
+pub const DEFAULT_MIN_FACE: u32 = 16;
+/// Default irradiance face size.
+pub const DEFAULT_IRRADIANCE_FACE: u32 = 32;
+/// The LUTs a bake writes, in order.
+pub const BAKE_LUTS: [LutVariant; 2] = [LutVariant::Schlick, LutVariant::Smith];
+
+/// What a user asks of a bake, before validation. [`Default`] is the one place the
+/// defaults are written (the command line shows them from here).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BakeOptions {
+    /// Specular level-0 face size (a power of two).
+    pub size: u32,
+    /// Smallest specular face.
+    pub min_face: u32,
+    /// Irradiance face size.
+    pub irradiance_size: u32,
+    /// Roughness per mip.
+    pub roughness_map: RoughnessMapping,
+    /// Pixel format of the cubes.
+    pub format: CubeFormat,
+    /// What to produce.
+    pub outputs: Vec<Output>,
+    /// How.
+    pub quality: Quality,
+    /// Replace NaN / Inf instead of failing.
+    pub sanitize: bool,
+}
+
+impl Default for BakeOptions {
+    fn default() -> Self {
+        BakeOptions {
+            size: DEFAULT_FACE,
+            min_face: DEFAULT_MIN_FACE,
+            irradiance_size: DEFAULT_IRRADIANCE_FACE,
+            roughness_map: RoughnessMapping::Linear,
+            format: CubeFormat::Rgba16f,
+            outputs: Output::ALL.to_vec(),
+            quality: Quality::Fast(Preset::Default),
+            sanitize: false,
+        }
+    }
+}
+
+/// Validated settings of a bake, with every plan derived from them.
+#[derive(Clone, Debug)]
+pub struct BakeSettings {
+    /// Specular level-0 face size.
+    pub face_size: u32,
+    /// Smallest specular face.
+    pub min_face: u32,
+    /// Irradiance face size.
+    pub irradiance_size: u32,
+    /// Roughness per mip.
+    pub mapping: RoughnessMapping,
+    /// Cube pixel format.
+    pub format: PixelFormat,
+    /// What to produce.
+    pub outputs: OutputSet,
+    /// How.
+    pub quality: Quality,
+    /// Replace NaN / Inf instead of failing.
+    pub sanitize: bool,
+    /// The specular chain's sizes and roughness per mip.
+    pub plan: SpecularPlan,
+    /// The fast path's plan (`None` for the reference, or when no cube is asked for).
+    pub fast: Option<FastPlan>,
+    /// The LUTs to write (empty unless `lut` is asked for).
+    pub luts: Vec<LutPlan>,
+}
+
+impl BakeSettings {
+    /// Validates `options` (every size and combination) and derives the plans.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming the option and its valid range.
+    pub fn build(options: &BakeOptions) -> Result<BakeSettings> {
+        let plan = SpecularPlan::new(options.size, options.min_face, options.roughness_map)?;
+        let max = crate::plan::lut::MAX_SIZE;
+        if options.irradiance_size == 0 || options.irradiance_size > max {
+            return Err(Error::invalid(
+                "--irradiance-size",
+                options.irradiance_size,
+                format!("must be 1..={max}"),
+            ));
+        }
+        let outputs = OutputSet(options.outputs.iter().copied().collect());
+        if outputs.0.is_empty() {
+            return Err(Error::invalid("--outputs", "", "names no output"));
+        }
+        let cubes = outputs.has(Output::Specular) || outputs.has(Output::Irradiance);
+        let fast = match options.quality.knobs() {
+            Some(knobs) if cubes => Some(FastPlan::with_knobs(&plan, knobs)),
+            _ => None,
+        };
+        let luts = if outputs.has(Output::Lut) {
+            let n = crate::plan::lut::DEFAULT_SIZE;
+            BAKE_LUTS
+                .iter()
+                .map(|&v| LutPlan::new(n, n, v))
+                .collect::<Result<_>>()?
+        } else {
+            Vec::new()
+        };
+        Ok(BakeSettings {
+            face_size: options.size,
+            min_face: options.min_face,
+            irradiance_size: options.irradiance_size,
+            mapping: options.roughness_map,
+            format: options.format.into(),
+            outputs,
+            quality: options.quality,
+            sanitize: options.sanitize,
+            plan,
+            fast,
+            luts,
+        })
+    }
+
+    /// The settings as one line for metadata and manifests.
+    #[must_use]
+    pub fn describe(&self) -> String {
+        let outs: Vec<_> = self.outputs.0.iter().map(|o| o.name()).collect();
+        format!(
+            "size={} min-face={} irradiance-size={} roughness-map={} format={} quality={}{} sanitize={} outputs={}",
+            self.face_size,
+            self.min_face,
+            self.irradiance_size,
+            self.mapping,
+            self.format.name(),
+            self.quality.name(),
+            match self.quality {
+                Quality::Custom(k) => format!("({k})"),
+                _ => String::new(),
+            },
+            self.sanitize,
+            outs.join(",")
+        )
+    }
+
+    /// Whether SH9 is computed (for `sh9.json` and for the manifests, which carry it).
+    #[must_use]
+    pub fn needs_sh9(&self) -> bool {
+        self.outputs.has(Output::Sh) || self.outputs.has(Output::Manifest)
+    }
+}
+
+/// Largest brute-force work (sample evaluations) the reference accepts, about a few
+/// minutes on 2 cores.
+pub const REFERENCE_BUDGET: f64 = 2e10;
+
+impl BakeSettings {
+    /// Fails if `--quality reference` would take more than minutes for a probe of
+    /// `width` x `height`, with the estimate.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for `--quality reference` over [`REFERENCE_BUDGET`].
+    pub fn check_reference_budget(&self, width: u32, height: u32) -> Result<()> {
+        if self.quality != Quality::Reference {
+            return Ok(());
+        }
+        let outs = &self.outputs;
+        let texels = f64::from(width) * f64::from(height);
+        let mut work = 0.0;
+        if outs.has(Output::Specular) {
+            for l in &self.plan.levels[1..] {
+                let sub = ((2.0 * std::f64::consts::PI / f64::from(height) / l.alpha.max(1e-6))
+                    .ceil())
+                .clamp(1.0, 16.0);
+                work += 6.0 * f64::from(l.size).powi(2) * texels * sub * sub;
+            }
+        }
+        if outs.has(Output::Irradiance) {
+            work += 6.0 * f64::from(self.irradiance_size).powi(2) * texels;
+        }
+        if work > REFERENCE_BUDGET {
+            return Err(Error::invalid(
+                "--quality",
+                "reference",
+                format!(
+                    "the brute-force reference needs ~{work:.1e} evaluations for a {width}x{height} probe into a {} cube (limit {REFERENCE_BUDGET:.0e}); use a smaller probe or --size",
+                    self.face_size
+                ),
+            ));
+        }
+        Ok(())
+    }
+}

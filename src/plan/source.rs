@@ -1,0 +1,208 @@
+//! The sources every backend's specular and irradiance kernels sum: the sparse set of
+//! the probe's brightest texels (summed exactly) and the box-filtered source pyramid of
+//! the rest, both as f32 structure-of-arrays. Which texels are sparse, and how the
+//! pyramid is merged, are decisions made once here for both backends.
+#![allow(
+    clippy::needless_range_loop,
+    reason = "per-channel loops mirror the WGSL kernels"
+)]
+
+use crate::math::direction::{cube_texel_direction, equirect_texel_direction, CubeFace};
+use crate::math::solid_angle::{cube_texel_solid_angle, equirect_texel_solid_angle};
+use crate::plan::fast::{source_index, FastLevel, FastPlan};
+use crate::texture::equirect::LUMINANCE;
+use crate::texture::{Cubemap, Equirect};
+use glam::DVec3;
+
+/// A set of source texels as f32 structure-of-arrays (the layout the WGSL kernels read
+/// too): unit direction, radiance times solid angle, solid angle (sr). A cube level is in
+/// `plan::fast::source_index` order; the sparse set in brightness order.
+#[derive(Clone, Debug, Default)]
+pub struct SourceSet {
+    /// Face size of a cube level; 0 for the sparse set.
+    pub size: u32,
+    /// Direction components.
+    pub dir: [Vec<f32>; 3],
+    /// Radiance x solid angle, RGB.
+    pub weighted: [Vec<f32>; 3],
+    /// Solid angle.
+    pub omega: Vec<f32>,
+}
+
+impl SourceSet {
+    /// Number of texels.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.omega.len()
+    }
+
+    /// Whether the set is empty.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.omega.is_empty()
+    }
+
+    pub(crate) fn push(&mut self, dir: DVec3, radiance: [f64; 3], omega: f64) {
+        for (c, v) in self.dir.iter_mut().zip(dir.to_array()) {
+            c.push(v as f32);
+        }
+        for (c, v) in self.weighted.iter_mut().zip(radiance) {
+            c.push((v * omega) as f32);
+        }
+        self.omega.push(omega as f32);
+    }
+
+    /// The texels of a box-filtered cube level, in `source_index` order.
+    pub(crate) fn from_cube(c: &Cubemap) -> Self {
+        let n = c.size;
+        let count = 6 * (n * n) as usize;
+        let mut order = vec![(0usize, 0u32, 0u32); count];
+        for face in CubeFace::ALL {
+            for j in 0..n {
+                for i in 0..n {
+                    order[source_index(face.index(), i, j, n)] = (face.index(), i, j);
+                }
+            }
+        }
+        let mut set = SourceSet {
+            size: n,
+            ..SourceSet::default()
+        };
+        for (f, i, j) in order {
+            let face = CubeFace::ALL[f];
+            let t = c.get(face, i, j);
+            set.push(
+                cube_texel_direction(face, i, j, n),
+                t.map(f64::from),
+                cube_texel_solid_angle(i, j, n),
+            );
+        }
+        set
+    }
+}
+
+/// The box-filtered source cubes, largest first.
+#[derive(Clone, Debug)]
+pub struct SourcePyramid {
+    levels: Vec<SourceSet>,
+}
+
+impl SourcePyramid {
+    /// The pyramid of the box-filtered source `top`, merged down until its top is at most
+    /// `max_size` (the larger levels are not kept), then to 8.
+    #[must_use]
+    pub fn from_cube(top: &Cubemap, max_size: u32) -> Self {
+        let mut levels = Vec::new();
+        let mut cube = top.clone();
+        loop {
+            if cube.size <= max_size.max(8) {
+                levels.push(SourceSet::from_cube(&cube));
+            }
+            if cube.size <= 8 {
+                break;
+            }
+            cube = merge_2x2(&cube);
+        }
+        SourcePyramid { levels }
+    }
+
+    /// Every level, largest first.
+    #[must_use]
+    pub fn levels(&self) -> &[SourceSet] {
+        &self.levels
+    }
+
+    /// Index into [`SourcePyramid::levels`] of the level of face size `size` (clamped to
+    /// the sizes kept); the GPU's resident copy is in the same order.
+    #[must_use]
+    pub fn level_index(&self, size: u32) -> usize {
+        let top = self.levels[0].size;
+        let k = (top / size.clamp(8, top)).trailing_zeros() as usize;
+        k.min(self.levels.len() - 1)
+    }
+
+    /// The level of face size `size`.
+    #[must_use]
+    pub fn level(&self, size: u32) -> &SourceSet {
+        &self.levels[self.level_index(size)]
+    }
+
+    /// Near-level texels per far-level texel of a mip's split (f^2), from the sizes the
+    /// pyramid actually holds.
+    #[must_use]
+    pub fn children(&self, fast: &FastLevel) -> u32 {
+        let (near, far) = (
+            self.level(fast.near_size).size,
+            self.level(fast.far_size).size,
+        );
+        (near / far.max(1)).max(1).pow(2)
+    }
+}
+
+/// One 2 x 2 merge of a cube, weighted by the exact texel solid angles (the box filter
+/// of the same probe over the larger texels).
+fn merge_2x2(c: &Cubemap) -> Cubemap {
+    let (n, m) = (c.size, c.size / 2);
+    let mut out = Cubemap::new(m);
+    for face in CubeFace::ALL {
+        for j in 0..m {
+            for i in 0..m {
+                let mut rad = [0.0f64; 3];
+                let mut omega = 0.0;
+                for (di, dj) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                    let (ii, jj) = (2 * i + di, 2 * j + dj);
+                    let w = cube_texel_solid_angle(ii, jj, n);
+                    let t = c.get(face, ii, jj);
+                    for ch in 0..3 {
+                        rad[ch] += f64::from(t[ch]) * w;
+                    }
+                    omega += w;
+                }
+                let k = out.index(face, i, j);
+                out.texels[k] = rad.map(|v| (v / omega) as f32);
+            }
+        }
+    }
+    out
+}
+
+/// Picks the brightest texels (luminance above `plan.sun_ratio` times the probe's
+/// solid-angle-weighted mean, at most `plan.max_sun_texels` of them): returns a mask of
+/// them over the probe (for the source, where they count as black) and the sparse set
+/// itself, summed exactly.
+#[must_use]
+pub fn split_sun(probe: &Equirect, plan: &FastPlan) -> (Vec<bool>, SourceSet) {
+    let (w, h) = (probe.width, probe.height);
+    let lum = |t: &[f32; 3]| (0..3).map(|c| LUMINANCE[c] * f64::from(t[c])).sum::<f64>();
+    let mut mean = 0.0;
+    for y in 0..h {
+        let dw = equirect_texel_solid_angle(y, w, h);
+        for x in 0..w {
+            mean += lum(&probe.texels[(y * w + x) as usize]) * dw;
+        }
+    }
+    mean /= 4.0 * std::f64::consts::PI;
+    let threshold = plan.sun_ratio * mean;
+    let mut bright: Vec<(f64, usize)> = probe
+        .texels
+        .iter()
+        .enumerate()
+        .map(|(k, t)| (lum(t), k))
+        .filter(|(l, _)| *l > threshold && *l > 0.0)
+        .collect();
+    // Brightest first; ties by index, so the set never depends on sort stability.
+    bright.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    bright.truncate(plan.max_sun_texels);
+    let mut mask = vec![false; probe.texels.len()];
+    let mut sun = SourceSet::default();
+    for &(_, k) in &bright {
+        let (x, y) = (k as u32 % w, k as u32 / w);
+        mask[k] = true;
+        sun.push(
+            equirect_texel_direction(x, y, w, h),
+            probe.texels[k].map(f64::from),
+            equirect_texel_solid_angle(y, w, h),
+        );
+    }
+    (mask, sun)
+}
