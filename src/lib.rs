@@ -5,13 +5,16 @@
 //! types), `io` (codecs and atomic writes), `plan` (every backend-independent
 //! decision: settings, sizes, sample sets, the sparse set and source pyramid),
 //! `backend` (the kernels, CPU and GPU, behind one [`backend::Backend`] value), `bake`
-//! (the driver: a probe file into an output folder) and `bench` (time against error).
+//! (the driver: a probe file into an output folder), and above it `batch` (jobs files,
+//! parallel and incremental runs, depfiles, Ninja and Slurm) and `bench` (time against
+//! error).
 //! The numeric contract of every output is `docs/conventions.md`.
 
 #![warn(missing_docs)]
 
 pub mod backend;
 pub mod bake;
+pub mod batch;
 #[cfg(feature = "bench")]
 pub mod bench;
 pub mod compare;

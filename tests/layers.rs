@@ -10,7 +10,7 @@ const LAYERS: [&[&str]; 7] = [
     &["plan"],
     &["backend"],
     &["bake"],
-    &["bench"],
+    &["bench", "batch"],
 ];
 
 fn rank(module: &str) -> Option<usize> {

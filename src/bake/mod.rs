@@ -139,6 +139,9 @@ pub fn run(job: &BakeJob<'_>, events: &dyn Fn(Event<'_>)) -> Result<BakeRun> {
     if incremental {
         if let Some(record) = crate::io::output_set::read_record(output) {
             if record.stamp == stamp && crate::io::output_set::is_intact(output, &record) {
+                // The record is Make's and Ninja's target (`batch::depfile`): newer
+                // than the inputs after a skip too. Best effort: the skip stands.
+                let _ = crate::io::output_set::touch_record(output);
                 let files = record
                     .files
                     .iter()

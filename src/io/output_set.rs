@@ -77,6 +77,20 @@ pub fn is_intact(dir: &Path, record: &SetRecord) -> bool {
         })
 }
 
+/// Sets the mtime of the record of the set in `dir` to now (an up-to-date skip, so
+/// Make and Ninja, whose target the record is, see the output newer than its inputs).
+///
+/// # Errors
+/// [`Error::Io`] naming the record.
+pub fn touch_record(dir: &Path) -> Result<()> {
+    let path = dir.join(RECORD);
+    File::options()
+        .write(true)
+        .open(&path)
+        .and_then(|f| f.set_modified(std::time::SystemTime::now()))
+        .map_err(|e| Error::io(&path, e))
+}
+
 /// `s` with control characters escaped, cut to `max` characters.
 fn short(s: &str, max: usize) -> String {
     s.chars()

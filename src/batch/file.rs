@@ -1,0 +1,188 @@
+//! The jobs file as written: `[defaults]` and `[[job]]` tables whose keys are the
+//! `bake` options by their long names (`min-face` or `min_face`), deserialized into
+//! options that are all optional and filled from [`BakeOptions::default`]. Unknown keys
+//! and wrong types are errors naming the key and the line.
+
+use crate::backend::BackendChoice;
+use crate::plan::settings::{BakeOptions, Output, QualityName};
+use crate::plan::specular::RoughnessMapping;
+use crate::texture::CubeFormat;
+use serde::de::{self, Deserializer, SeqAccess, Visitor};
+use std::path::Path;
+
+/// One table of the jobs file: `[defaults]` or a `[[job]]`. Every key is optional
+/// here; what a job must have is checked when the tables are merged.
+#[derive(Clone, Debug, Default, serde::Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct Entry {
+    /// The probe: a path or a glob, relative to the jobs file.
+    pub probe: Option<String>,
+    /// The output folder: a pattern with `{stem}`, relative to the jobs file.
+    pub output: Option<String>,
+    /// The depfile: a pattern with `{stem}`, relative to the jobs file.
+    pub depfile: Option<String>,
+    /// `--size`.
+    pub size: Option<u32>,
+    /// `--min-face`.
+    #[serde(alias = "min_face")]
+    pub min_face: Option<u32>,
+    /// `--irradiance-size`.
+    #[serde(alias = "irradiance_size")]
+    pub irradiance_size: Option<u32>,
+    /// `--roughness-map`.
+    #[serde(alias = "roughness_map")]
+    pub roughness_map: Option<RoughnessMapping>,
+    /// `--format`.
+    pub format: Option<CubeFormat>,
+    /// `--outputs`: a list, or one comma-separated string as on the command line.
+    #[serde(default, deserialize_with = "outputs")]
+    pub outputs: Option<Vec<Output>>,
+    /// `--quality`.
+    pub quality: Option<QualityName>,
+    /// `--sanitize`.
+    pub sanitize: Option<bool>,
+    /// `--backend`.
+    pub backend: Option<BackendChoice>,
+    /// `--no-lut-cache`.
+    #[serde(alias = "no_lut_cache")]
+    pub no_lut_cache: Option<bool>,
+}
+
+/// The whole file.
+#[derive(Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JobsFile {
+    /// Shared settings.
+    #[serde(default)]
+    pub defaults: Option<toml::Spanned<Entry>>,
+    /// The jobs, in order.
+    #[serde(default)]
+    pub job: Vec<toml::Spanned<Entry>>,
+}
+
+impl Entry {
+    /// `self` over `base`: each key this table sets wins.
+    #[must_use]
+    pub fn over(&self, base: &Entry) -> Entry {
+        macro_rules! pick {
+            ($($f:ident),*) => { Entry { $($f: self.$f.clone().or_else(|| base.$f.clone())),* } };
+        }
+        pick!(
+            probe,
+            output,
+            depfile,
+            size,
+            min_face,
+            irradiance_size,
+            roughness_map,
+            format,
+            outputs,
+            quality,
+            sanitize,
+            backend,
+            no_lut_cache
+        )
+    }
+
+    /// The bake options: every key not given takes its [`BakeOptions::default`].
+    #[must_use]
+    pub fn options(&self) -> BakeOptions {
+        let d = BakeOptions::default();
+        BakeOptions {
+            size: self.size.unwrap_or(d.size),
+            min_face: self.min_face.unwrap_or(d.min_face),
+            irradiance_size: self.irradiance_size.unwrap_or(d.irradiance_size),
+            roughness_map: self.roughness_map.unwrap_or(d.roughness_map),
+            format: self.format.unwrap_or(d.format),
+            outputs: self.outputs.clone().unwrap_or(d.outputs),
+            quality: self.quality.map_or(d.quality, Into::into),
+            sanitize: self.sanitize.unwrap_or(d.sanitize),
+        }
+    }
+}
+
+/// `outputs = ["specular", "sh"]` or `outputs = "specular,sh"`.
+fn outputs<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<Output>>, D::Error> {
+    struct V;
+    impl<'de> Visitor<'de> for V {
+        type Value = Vec<Output>;
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("a list of outputs or a comma-separated string")
+        }
+        fn visit_str<E: de::Error>(self, s: &str) -> Result<Vec<Output>, E> {
+            s.split(',')
+                .map(str::trim)
+                .filter(|t| !t.is_empty())
+                .map(|t| Output::deserialize(de::value::StrDeserializer::<E>::new(t)))
+                .collect()
+        }
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<Output>, A::Error> {
+            let mut v = Vec::new();
+            while let Some(o) = seq.next_element()? {
+                v.push(o);
+            }
+            Ok(v)
+        }
+    }
+    use serde::Deserialize;
+    d.deserialize_any(V).map(Some)
+}
+
+/// The 1-based line of byte `offset` in `text`.
+#[must_use]
+pub fn line_of(text: &str, offset: usize) -> usize {
+    text.as_bytes()[..offset.min(text.len())]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
+/// The lines of the tables named `header` (`[[job]]`, `[defaults]`), in order.
+#[must_use]
+pub fn header_lines(text: &str, header: &str) -> Vec<usize> {
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| {
+            l.split('#')
+                .next()
+                .unwrap_or_default()
+                .replace([' ', '\t'], "")
+                == header
+        })
+        .map(|(n, _)| n + 1)
+        .collect()
+}
+
+/// Parses the jobs file `path` holding `text`.
+///
+/// # Errors
+/// [`crate::Error::InvalidInput`] naming the file, the line and what is wrong (a
+/// syntax error, an unknown key, a value of the wrong type), on one line.
+pub fn parse(path: &Path, text: &str) -> crate::Result<JobsFile> {
+    toml::from_str(text).map_err(|e| {
+        // The line, and its text (which names the key).
+        let at = e.span().map_or(String::new(), |s| {
+            let n = line_of(text, s.start);
+            let src: String = text
+                .lines()
+                .nth(n - 1)
+                .unwrap_or_default()
+                .trim()
+                .chars()
+                .take(60)
+                .collect();
+            format!("line {n} ({}): ", src.escape_default())
+        });
+        let message: Vec<&str> = e
+            .message()
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty())
+            .collect();
+        crate::Error::InvalidInput {
+            path: path.to_path_buf(),
+            reason: format!("{at}{}", message.join(" ")),
+        }
+    })
+}

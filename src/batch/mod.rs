@@ -1,0 +1,358 @@
+//! Batch bakes: a jobs file (TOML: `[defaults]` and `[[job]]` tables of `bake` options,
+//! each job a probe path or glob and an output pattern) expanded into validated jobs
+//! before any work ([`Batch::load`]), run in parallel on one thread pool ([`run`]), or
+//! handed to an outside scheduler as a Ninja file or a Slurm job array ([`emit`]).
+//! Every job is incremental (`bake::run` with `incremental: true`) unless forced, and
+//! may write a Make/Ninja depfile ([`depfile`]).
+
+pub mod depfile;
+pub mod emit;
+pub mod file;
+pub mod run;
+
+use crate::backend::BackendChoice;
+use crate::plan::settings::BakeSettings;
+use crate::{Error, Result};
+use std::collections::BTreeMap;
+use std::path::{Component, Path, PathBuf};
+
+pub use run::{run, Backends, JobReport, RunConfig};
+
+/// What `--emit` writes instead of running the jobs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum Emit {
+    /// A build.ninja with one edge per job (depfile, deps = gcc).
+    Ninja,
+    /// A Slurm job-array script with one array task per job.
+    Slurm,
+}
+
+/// One job of a batch: one probe into one folder, with validated settings.
+#[derive(Clone, Debug)]
+pub struct JobSpec {
+    /// Its index in the batch (`--only K`, the Slurm array task id).
+    pub index: usize,
+    /// The line of its `[[job]]` table in the jobs file.
+    pub line: usize,
+    /// The probe.
+    pub probe: PathBuf,
+    /// The output folder.
+    pub output: PathBuf,
+    /// Its depfile, when the jobs file names one.
+    pub depfile: Option<PathBuf>,
+    /// The validated settings.
+    pub settings: BakeSettings,
+    /// `backend`, when given (else auto).
+    pub backend: Option<BackendChoice>,
+    /// Whether the LUTs come from the cache (not `no-lut-cache`).
+    pub lut_cache: bool,
+}
+
+impl JobSpec {
+    /// The depfile this job writes when asked for depfiles: its own, else
+    /// `OUTPUT.d` beside the output folder.
+    #[must_use]
+    pub fn depfile_or_default(&self) -> PathBuf {
+        self.depfile.clone().unwrap_or_else(|| {
+            let mut name = self.output.file_name().unwrap_or_default().to_os_string();
+            name.push(".d");
+            self.output.with_file_name(name)
+        })
+    }
+}
+
+/// A parsed and validated jobs file.
+#[derive(Clone, Debug)]
+pub struct Batch {
+    /// The jobs file, as given.
+    pub file: PathBuf,
+    /// The jobs, globs expanded, in file order (each glob's matches sorted).
+    pub jobs: Vec<JobSpec>,
+    /// What is suspicious but not wrong (a glob matching nothing), one line each.
+    pub warnings: Vec<String>,
+}
+
+/// `p` with `.` dropped and `..` folded lexically where a name precedes it.
+#[must_use]
+pub fn normalize(p: &Path) -> PathBuf {
+    let mut out = PathBuf::new();
+    for c in p.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir => match out.components().next_back() {
+                Some(Component::Normal(_)) => {
+                    out.pop();
+                }
+                Some(Component::RootDir | Component::Prefix(_)) => {}
+                _ => out.push(".."),
+            },
+            c => out.push(c),
+        }
+    }
+    if out.as_os_str().is_empty() {
+        out.push(".");
+    }
+    out
+}
+
+/// `rel` relative to the folder `base` (the jobs file's), unless it is absolute.
+fn resolve(base: &Path, rel: &str) -> PathBuf {
+    normalize(&base.join(rel))
+}
+
+/// The output or depfile pattern with `{stem}` replaced.
+fn expand(pattern: &str, stem: &str) -> std::result::Result<String, String> {
+    let mut out = String::new();
+    let mut rest = pattern;
+    while let Some(k) = rest.find('{') {
+        out.push_str(&rest[..k]);
+        let after = &rest[k + 1..];
+        let Some(end) = after.find('}') else {
+            return Err(format!("{pattern:?}: unclosed {{"));
+        };
+        match &after[..end] {
+            "stem" => out.push_str(stem),
+            other => {
+                return Err(format!(
+                    "{pattern:?}: unknown placeholder {{{other}}} (only {{stem}}, the probe's file name without extension)"
+                ))
+            }
+        }
+        rest = &after[end + 1..];
+    }
+    out.push_str(rest);
+    Ok(out)
+}
+
+fn is_glob(s: &str) -> bool {
+    s.contains(['*', '?', '['])
+}
+
+impl Batch {
+    /// Reads and validates the jobs file `path` ([`Batch::parse`]).
+    ///
+    /// # Errors
+    /// [`Error::Io`] if it cannot be read; those of [`Batch::parse`].
+    pub fn load(path: &Path) -> Result<Batch> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Batch::parse(path, &text)
+    }
+
+    /// Parses `text` (the jobs file `path`), expands the globs, builds every job's
+    /// settings, and checks that no two jobs write the same folder (or one inside
+    /// another's), all before any work.
+    ///
+    /// # Errors
+    /// [`Error::InvalidInput`] naming the file, the line and the problem.
+    pub fn parse(path: &Path, text: &str) -> Result<Batch> {
+        let bad = |line: usize, reason: String| Error::InvalidInput {
+            path: path.to_path_buf(),
+            reason: format!("line {line}: {reason}"),
+        };
+        let parsed = file::parse(path, text)?;
+        let base = path.parent().unwrap_or(Path::new("")).to_path_buf();
+        let defaults = match &parsed.defaults {
+            Some(d) => {
+                if d.get_ref().probe.is_some() {
+                    let line = file::header_lines(text, "[defaults]")
+                        .first()
+                        .copied()
+                        .unwrap_or_else(|| file::line_of(text, d.span().start));
+                    return Err(bad(
+                        line,
+                        "[defaults] cannot name a probe (each [[job]] names its own)".into(),
+                    ));
+                }
+                d.get_ref().clone()
+            }
+            None => file::Entry::default(),
+        };
+        let mut jobs = Vec::new();
+        let mut warnings = Vec::new();
+        // Each job's line: its `[[job]]` header (the spans toml gives the tables of an
+        // array do not locate them), else where its table's span starts.
+        let headers = file::header_lines(text, "[[job]]");
+        for (n, table) in parsed.job.iter().enumerate() {
+            let line = match headers.get(n) {
+                Some(&l) if headers.len() == parsed.job.len() => l,
+                _ => file::line_of(text, table.span().start),
+            };
+            let entry = table.get_ref().over(&defaults);
+            let which = format!("[[job]] {}", n + 1);
+            let Some(probe) = &entry.probe else {
+                return Err(bad(line, format!("{which} has no probe")));
+            };
+            let Some(output) = &entry.output else {
+                return Err(bad(
+                    line,
+                    format!("{which} has no output (e.g. \"out/{{stem}}\")"),
+                ));
+            };
+            let settings = BakeSettings::build(&entry.options())
+                .map_err(|e| bad(line, format!("{which}: {e}")))?;
+            let probes = if is_glob(probe) {
+                let pattern = if Path::new(probe).is_absolute() || base.as_os_str().is_empty() {
+                    probe.clone()
+                } else {
+                    format!("{}/{probe}", glob::Pattern::escape(&base.to_string_lossy()))
+                };
+                let options = glob::MatchOptions {
+                    require_literal_leading_dot: true,
+                    ..glob::MatchOptions::new()
+                };
+                let mut found: Vec<PathBuf> = glob::glob_with(&pattern, options)
+                    .map_err(|e| bad(line, format!("probe pattern {probe:?}: {e}")))?
+                    .filter_map(std::result::Result::ok)
+                    .filter(|p| p.is_file())
+                    .map(|p| normalize(&p))
+                    .collect();
+                found.sort();
+                if found.is_empty() {
+                    warnings.push(format!(
+                        "{}: line {line}: probe pattern {probe:?} matches no file",
+                        path.display()
+                    ));
+                }
+                found
+            } else {
+                vec![resolve(&base, probe)]
+            };
+            for p in probes {
+                let stem = p
+                    .file_stem()
+                    .unwrap_or_default()
+                    .to_string_lossy()
+                    .into_owned();
+                let out = resolve(&base, &expand(output, &stem).map_err(|e| bad(line, e))?);
+                let dep = match &entry.depfile {
+                    Some(d) => Some(resolve(&base, &expand(d, &stem).map_err(|e| bad(line, e))?)),
+                    None => None,
+                };
+                jobs.push(JobSpec {
+                    index: jobs.len(),
+                    line,
+                    probe: p,
+                    output: out,
+                    depfile: dep,
+                    settings: settings.clone(),
+                    backend: entry.backend,
+                    lut_cache: !entry.no_lut_cache.unwrap_or(false),
+                });
+            }
+        }
+        check_outputs(path, &jobs)?;
+        Ok(Batch {
+            file: path.to_path_buf(),
+            jobs,
+            warnings,
+        })
+    }
+
+    /// The jobs `--only` names: comma-separated job indices (0-based, as Slurm's
+    /// array task ids) or output folders.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for an index out of range or a folder no job writes.
+    pub fn select(&self, only: &str) -> Result<Vec<usize>> {
+        let mut picked = Vec::new();
+        for item in only.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+            let k = if let Ok(k) = item.parse::<usize>() {
+                if k >= self.jobs.len() {
+                    return Err(Error::invalid(
+                        "--only",
+                        item,
+                        format!(
+                            "{} has {} job(s) (indices 0..{})",
+                            self.file.display(),
+                            self.jobs.len(),
+                            self.jobs.len()
+                        ),
+                    ));
+                }
+                k
+            } else {
+                let want = normalize(Path::new(item));
+                self.jobs
+                    .iter()
+                    .position(|j| j.output == want)
+                    .ok_or_else(|| {
+                        Error::invalid(
+                            "--only",
+                            item,
+                            format!("no job of {} writes that folder", self.file.display()),
+                        )
+                    })?
+            };
+            if !picked.contains(&k) {
+                picked.push(k);
+            }
+        }
+        if picked.is_empty() {
+            return Err(Error::invalid("--only", only, "names no job"));
+        }
+        Ok(picked)
+    }
+}
+
+/// No two jobs write one folder, none writes inside another's, and no depfile lies
+/// inside an output folder.
+fn check_outputs(path: &Path, jobs: &[JobSpec]) -> Result<()> {
+    let bad = |reason: String| Error::InvalidInput {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let describe = |j: &JobSpec| format!("line {} (probe {})", j.line, j.probe.display());
+    let mut by_output: BTreeMap<&Path, &JobSpec> = BTreeMap::new();
+    for j in jobs {
+        if let Some(first) = by_output.insert(&j.output, j) {
+            return Err(bad(format!(
+                "the jobs at {} and {} both write {}; give each job its own output folder (e.g. \"out/{{stem}}\")",
+                describe(first),
+                describe(j),
+                j.output.display()
+            )));
+        }
+    }
+    // Sorted by components, a folder is directly followed by anything inside it.
+    let sorted: Vec<&JobSpec> = by_output.values().copied().collect();
+    for pair in sorted.windows(2) {
+        if pair[1].output.starts_with(&pair[0].output) {
+            return Err(bad(format!(
+                "the job at {} writes {}, inside the output folder of the job at {} (each bake replaces its folder whole)",
+                describe(pair[1]),
+                pair[1].output.display(),
+                describe(pair[0])
+            )));
+        }
+    }
+    for j in jobs {
+        if let Some(d) = &j.depfile {
+            if let Some(o) = jobs.iter().find(|o| d.starts_with(&o.output)) {
+                return Err(bad(format!(
+                    "line {}: depfile {} lies inside the output folder {} (each bake replaces that folder whole)",
+                    j.line,
+                    d.display(),
+                    o.output.display()
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normalizes_and_expands() {
+        assert_eq!(normalize(Path::new("./a/b/../c/")), PathBuf::from("a/c"));
+        assert_eq!(normalize(Path::new("../a")), PathBuf::from("../a"));
+        assert_eq!(normalize(Path::new("/a/../../b")), PathBuf::from("/b"));
+        assert_eq!(expand("out/{stem}-x", "p").unwrap(), "out/p-x");
+        assert!(expand("out/{name}", "p").unwrap_err().contains("{name}"));
+        assert!(expand("out/{stem", "p").is_err());
+    }
+}

@@ -1,0 +1,244 @@
+//! Running a batch: the jobs in parallel on one rayon pool of `threads` workers, whose
+//! kernels run on the same pool (so `-j 2` on 2 cores is 2 threads, never 2 x 2). Each
+//! worker takes the next job when it finishes one, so at most `threads` jobs (and
+//! their probes) are in memory at once. A failing job is reported and the others go on.
+
+use super::{Batch, JobSpec};
+use crate::backend::{Backend, BackendChoice, Selection};
+use crate::bake::write::WrittenFile;
+use crate::bake::{BakeJob, Event};
+use crate::plan::settings::Quality;
+use crate::{Error, Result};
+use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::Instant;
+
+/// How to run a batch.
+#[derive(Clone, Copy, Debug)]
+pub struct RunConfig<'a> {
+    /// Worker threads (jobs at once; their kernels share the same threads).
+    pub threads: usize,
+    /// Rebake even the jobs whose folder is up to date.
+    pub force: bool,
+    /// Write every job's depfile (its own, else `OUTPUT.d`); without it only the jobs
+    /// whose table names a depfile write one.
+    pub depfiles: bool,
+    /// The LUT cache folder, for the jobs that use it.
+    pub lut_cache: Option<&'a Path>,
+}
+
+/// What became of one job: `--json` prints one per line.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct JobReport {
+    /// The job's index (`--only`).
+    pub job: usize,
+    /// The probe.
+    pub probe: String,
+    /// The output folder.
+    pub output: String,
+    /// The files of the folder's set (empty when the job failed).
+    pub files: Vec<WrittenFile>,
+    /// Wall time of the job.
+    pub seconds: f64,
+    /// Whether the folder already held this bake, so nothing was computed.
+    pub up_to_date: bool,
+    /// Warnings, one line each.
+    pub warnings: Vec<String>,
+    /// Why the job failed, on one line; `None` when it succeeded.
+    pub error: Option<String>,
+}
+
+/// `s` on one printable line: control characters escaped.
+#[must_use]
+pub fn one_line(s: &str) -> String {
+    s.chars()
+        .flat_map(|c| {
+            if c.is_control() {
+                c.escape_default().collect::<Vec<_>>()
+            } else {
+                vec![c]
+            }
+        })
+        .collect()
+}
+
+/// An error and its sources, "a: b: c", on one line.
+#[must_use]
+pub fn error_line(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut cur = e.source();
+    while let Some(c) = cur {
+        s.push_str(": ");
+        s.push_str(&c.to_string());
+        cur = c.source();
+    }
+    one_line(&s)
+}
+
+type BackendKey = (BackendChoice, bool);
+
+/// The backends a batch's jobs ask for, each opened once by the library's policy
+/// ([`crate::backend::select`]) and shared by every job that asks for it.
+#[derive(Debug)]
+pub struct Backends {
+    opened: Vec<(BackendKey, std::result::Result<Backend, String>)>,
+}
+
+fn key(job: &JobSpec) -> BackendKey {
+    (
+        job.backend.unwrap_or(BackendChoice::Auto),
+        job.settings.quality == Quality::Reference,
+    )
+}
+
+impl Backends {
+    /// Opens the backends of the `selected` jobs; `notice` hears the policy's info
+    /// line for each, with whether some job named that backend explicitly. A backend
+    /// that fails to open fails the jobs that ask for it, not the batch.
+    pub fn open(batch: &Batch, selected: &[usize], notice: &dyn Fn(&str, bool)) -> Backends {
+        let mut opened: Vec<(BackendKey, std::result::Result<Backend, String>)> = Vec::new();
+        for &k in selected {
+            let job = &batch.jobs[k];
+            let want = key(job);
+            if opened.iter().any(|(k, _)| *k == want) {
+                continue;
+            }
+            let explicit = selected
+                .iter()
+                .any(|&i| key(&batch.jobs[i]) == want && batch.jobs[i].backend.is_some());
+            let backend = match crate::backend::select(want.0, job.settings.quality) {
+                Ok(Selection { backend, notice: n }) => {
+                    if let Some(n) = n {
+                        notice(&n, explicit);
+                    }
+                    Ok(backend)
+                }
+                Err(e) => Err(error_line(&e)),
+            };
+            opened.push((want, backend));
+        }
+        Backends { opened }
+    }
+
+    fn get(&self, job: &JobSpec) -> std::result::Result<&Backend, String> {
+        let want = key(job);
+        match self.opened.iter().find(|(k, _)| *k == want) {
+            Some((_, Ok(b))) => Ok(b),
+            Some((_, Err(e))) => Err(e.clone()),
+            None => Err("internal error: no backend was opened for this job".into()),
+        }
+    }
+}
+
+/// One job: check its depfile's place, bake (incremental unless forced), write the
+/// depfile.
+fn run_job(batch: &Batch, job: &JobSpec, backends: &Backends, config: &RunConfig<'_>) -> JobReport {
+    let started = Instant::now();
+    let mut report = JobReport {
+        job: job.index,
+        probe: one_line(&job.probe.display().to_string()),
+        output: one_line(&job.output.display().to_string()),
+        files: Vec::new(),
+        seconds: 0.0,
+        up_to_date: false,
+        warnings: Vec::new(),
+        error: None,
+    };
+    let depfile = if config.depfiles {
+        Some(job.depfile_or_default())
+    } else {
+        job.depfile.clone()
+    };
+    let result = (|| -> std::result::Result<(), String> {
+        let backend = backends.get(job)?;
+        if let Some(d) = &depfile {
+            super::depfile::check(d, &job.output).map_err(|e| error_line(&e))?;
+        }
+        let bake = crate::bake::run(
+            &BakeJob {
+                probe: &job.probe,
+                output: &job.output,
+                settings: &job.settings,
+                backend,
+                lut_cache: config.lut_cache.filter(|_| job.lut_cache),
+                incremental: !config.force,
+            },
+            &|_: Event<'_>| {},
+        )
+        .map_err(|e| error_line(&e))?;
+        report.files = bake.summary.files;
+        report.up_to_date = bake.up_to_date;
+        report.warnings = bake.summary.warnings.iter().map(|w| one_line(w)).collect();
+        if let Some(d) = &depfile {
+            super::depfile::write(
+                d,
+                &super::depfile::target(&job.output),
+                &[&job.probe, &batch.file],
+            )
+            .map_err(|e| error_line(&e))?;
+        }
+        Ok(())
+    })();
+    report.error = result.err();
+    report.seconds = started.elapsed().as_secs_f64();
+    report
+}
+
+/// Runs the `selected` jobs of `batch` on `config.threads` workers; `on_done` hears
+/// each job's report as it finishes (from the worker's thread). Returns the reports in
+/// the order of `selected`.
+///
+/// # Errors
+/// [`Error::InvalidParameter`] if the thread pool cannot be built. A job's failure is
+/// in its report, not an error of the batch.
+pub fn run(
+    batch: &Batch,
+    selected: &[usize],
+    backends: &Backends,
+    config: &RunConfig<'_>,
+    on_done: &(dyn Fn(&JobReport) + Sync),
+) -> Result<Vec<JobReport>> {
+    let threads = config.threads.max(1);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(|i| format!("iblbake-batch-{i}"))
+        .build()
+        .map_err(|e| Error::invalid("-j", threads, e.to_string()))?;
+    let next = AtomicUsize::new(0);
+    let reports: Mutex<Vec<Option<JobReport>>> = Mutex::new(vec![None; selected.len()]);
+    // One job taker per worker (broadcast: exactly one on each thread, so none of them
+    // can be stolen and nested inside another's kernel); the kernels' own parallel
+    // loops run on the same workers.
+    pool.broadcast(|_| loop {
+        let n = next.fetch_add(1, Ordering::Relaxed);
+        let Some(&k) = selected.get(n) else { break };
+        let job = &batch.jobs[k];
+        let report = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            run_job(batch, job, backends, config)
+        }))
+        .unwrap_or_else(|panic| {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| (*s).to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            JobReport {
+                job: job.index,
+                probe: one_line(&job.probe.display().to_string()),
+                output: one_line(&job.output.display().to_string()),
+                files: Vec::new(),
+                seconds: 0.0,
+                up_to_date: false,
+                warnings: Vec::new(),
+                error: Some(one_line(&format!("internal error (panic): {what}"))),
+            }
+        });
+        on_done(&report);
+        if let Ok(mut r) = reports.lock() {
+            r[n] = Some(report);
+        }
+    });
+    let reports = reports.into_inner().unwrap_or_else(|p| p.into_inner());
+    Ok(reports.into_iter().flatten().collect())
+}
