@@ -3,6 +3,7 @@
 
 use clap::{Parser, Subcommand};
 use iblbake::backend::BackendChoice;
+use iblbake::batch::Emit;
 use iblbake::plan::settings::{
     Output, QualityName, DEFAULT_FACE, DEFAULT_IRRADIANCE_FACE, DEFAULT_MIN_FACE,
 };
@@ -78,6 +79,40 @@ pub enum Command {
         /// probe bytes, settings, backend and tool version) with every file intact.
         #[arg(long)]
         incremental: bool,
+        /// Write a Make/Ninja depfile naming the probe against the bake's primary output,
+        /// OUTPUT/.iblbake-set.json (refreshed by an up-to-date skip too). It must lie
+        /// outside the output folder.
+        #[arg(long, value_name = "FILE")]
+        depfile: Option<PathBuf>,
+    },
+    /// Bake every job of a jobs file (TOML: [defaults] and [[job]] tables of bake options,
+    /// each job a probe path or glob and an output pattern with {stem}; docs/pipelines.md),
+    /// in parallel and incrementally; or emit a Ninja file or a Slurm job array that does.
+    Batch {
+        /// The jobs file; its probe and output paths are relative to it.
+        jobs_file: PathBuf,
+        /// Jobs at once (default: the cores); each job's kernels share the same threads.
+        #[arg(short = 'j', long = "jobs", value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
+        jobs: Option<u32>,
+        /// Rebake every job, even those whose folder is up to date.
+        #[arg(long)]
+        force: bool,
+        /// Print one JSON record per job on stdout (probe, output, files, seconds,
+        /// up_to_date, warnings, error), one line each.
+        #[arg(long)]
+        json: bool,
+        /// Only these jobs: comma-separated indices (0-based, as Slurm array task ids)
+        /// or output folders.
+        #[arg(long, value_name = "K")]
+        only: Option<String>,
+        /// Write every job's depfile (its `depfile`, else OUTPUT.d beside the folder);
+        /// without it only the jobs that name a depfile write one.
+        #[arg(long)]
+        depfiles: bool,
+        /// Print a build.ninja (one edge per job, with depfiles) or a Slurm job-array
+        /// script (one task per job) on stdout instead of baking.
+        #[arg(long, value_enum, value_name = "WHAT")]
+        emit: Option<Emit>,
     },
     /// Build a split-sum BRDF look-up table (docs/conventions.md, "Split-sum BRDF
     /// look-up table"): x = NdotV, y = perceptual roughness, texel centres.

@@ -2,6 +2,7 @@
 //! broken pipe, 2 error), printing the error chain on one line.
 
 mod args;
+mod batch;
 
 use anyhow::{Context, Result};
 use args::{Cli, Command};
@@ -75,6 +76,7 @@ fn run(cli: Cli) -> Result<()> {
             backend,
             no_lut_cache,
             incremental,
+            depfile,
         } => {
             // Validate every argument before reading the probe.
             let settings = BakeSettings::build(&BakeOptions {
@@ -88,6 +90,9 @@ fn run(cli: Cli) -> Result<()> {
                 sanitize,
             })?;
             iblbake::io::output_set::check_target(&output)?;
+            if let Some(d) = &depfile {
+                iblbake::batch::depfile::check(d, &output)?;
+            }
             let backend = open_backend(backend, settings.quality)?;
             // Progress on stderr only when it is a terminal: a build system sees nothing.
             let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
@@ -127,6 +132,10 @@ fn run(cli: Cli) -> Result<()> {
                 say("\n");
             }
             let run = run?;
+            if let Some(d) = &depfile {
+                let target = iblbake::batch::depfile::target(&output);
+                iblbake::batch::depfile::write(d, &target, &[&probe])?;
+            }
             if run.up_to_date && tty {
                 say(&format!("iblbake: {} is up to date\n", output.display()));
             }
@@ -140,6 +149,23 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+        Command::Batch {
+            jobs_file,
+            jobs,
+            force,
+            json,
+            only,
+            depfiles,
+            emit,
+        } => batch::run(&batch::BatchArgs {
+            jobs_file,
+            threads: jobs.map(|j| j as usize),
+            force,
+            json,
+            only,
+            depfiles,
+            emit,
+        }),
         #[cfg(feature = "bench")]
         Command::Bench {
             probes,
@@ -175,7 +201,7 @@ fn run(cli: Cli) -> Result<()> {
 
 /// Writes to stderr, ignoring failure: a full or closed stderr must not stop a bake
 /// (and `eprint!` would panic).
-fn say(text: &str) {
+pub(crate) fn say(text: &str) {
     let mut err = std::io::stderr().lock();
     let _ = err.write_all(text.as_bytes());
     let _ = err.flush();
@@ -184,7 +210,7 @@ fn say(text: &str) {
 /// Opens the backend for `--backend` (`None` when not given, which means auto) by the
 /// library's policy, printing its notice when the flag was given or stderr is a
 /// terminal (a build system running the default sees nothing).
-fn open_backend(flag: Option<BackendChoice>, quality: Quality) -> Result<Backend> {
+pub(crate) fn open_backend(flag: Option<BackendChoice>, quality: Quality) -> Result<Backend> {
     let announce = flag.is_some() || std::io::IsTerminal::is_terminal(&std::io::stderr());
     let selection = iblbake::backend::select(flag.unwrap_or(BackendChoice::Auto), quality)?;
     if let (Some(notice), true) = (&selection.notice, announce) {

@@ -1,0 +1,149 @@
+//! `iblbake batch`: load and validate the jobs file (library), then either emit a Ninja
+//! file or Slurm script, or run the jobs with one progress bar on a terminal (nothing
+//! on a non-terminal) and one JSON line per job with `--json`.
+
+use crate::say;
+use anyhow::{bail, Result};
+use iblbake::batch::emit::EmitContext;
+use iblbake::batch::{Backends, Batch, Emit, JobReport, RunConfig};
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::sync::Mutex;
+
+/// The `batch` subcommand's arguments.
+pub struct BatchArgs {
+    pub jobs_file: PathBuf,
+    pub threads: Option<usize>,
+    pub force: bool,
+    pub json: bool,
+    pub only: Option<String>,
+    pub depfiles: bool,
+    pub emit: Option<Emit>,
+}
+
+pub fn run(args: &BatchArgs) -> Result<()> {
+    let batch = Batch::load(&args.jobs_file)?;
+    // A task of a Ninja file or Slurm array (--only) leaves the file's warnings to
+    // the run that emitted it.
+    if args.only.is_none() {
+        for w in &batch.warnings {
+            say(&format!("iblbake: warning: {w}\n"));
+        }
+    }
+    let selected: Vec<usize> = match &args.only {
+        Some(only) => batch.select(only)?,
+        None => (0..batch.jobs.len()).collect(),
+    };
+    if let Some(what) = args.emit {
+        if args.force {
+            bail!("--force with --emit: the emitted commands are incremental; rebake with `iblbake batch --force` itself");
+        }
+        let ctx = EmitContext {
+            exe: std::env::current_exe()?,
+            cwd: std::env::current_dir()?,
+            threads: args.threads,
+            json: args.json,
+        };
+        let text = match what {
+            Emit::Ninja => iblbake::batch::emit::ninja(&batch, &selected, &ctx)?,
+            Emit::Slurm => iblbake::batch::emit::slurm(&batch, &selected, &ctx)?,
+        };
+        let mut out = std::io::stdout().lock();
+        out.write_all(text.as_bytes())?;
+        out.flush()?;
+        return Ok(());
+    }
+    if selected.is_empty() {
+        say(&format!(
+            "iblbake: warning: {} has no job\n",
+            batch.file.display()
+        ));
+        return Ok(());
+    }
+    let tty = std::io::stderr().is_terminal();
+    let backends = Backends::open(&batch, &selected, &|notice, explicit| {
+        if explicit || tty {
+            say(&format!("iblbake: info: {notice}\n"));
+        }
+    });
+    let threads = args
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, std::num::NonZero::get));
+    let bar = if tty {
+        let bar = indicatif::ProgressBar::with_draw_target(
+            Some(selected.len() as u64),
+            indicatif::ProgressDrawTarget::stderr(),
+        );
+        if let Ok(style) =
+            indicatif::ProgressStyle::with_template("[{bar:30}] {pos}/{len} jobs, {elapsed} {msg}")
+        {
+            bar.set_style(style.progress_chars("#>."));
+        }
+        bar
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    // Stdout may close under us (`| head`): the first write error is kept and returned
+    // once every job is done (a broken pipe then exits 0, as everywhere).
+    let stdout_error: Mutex<Option<std::io::Error>> = Mutex::new(None);
+    let print_json = |r: &JobReport| -> std::io::Result<()> {
+        let line = serde_json::to_string(r).map_err(std::io::Error::other)?;
+        let mut out = std::io::stdout().lock();
+        writeln!(out, "{line}")?;
+        out.flush()
+    };
+    let on_done = |r: &JobReport| {
+        let lines: Vec<String> = r
+            .warnings
+            .iter()
+            .map(|w| format!("iblbake: warning: job {} ({}): {w}\n", r.job, r.probe))
+            .chain(r.error.iter().map(|e| {
+                format!(
+                    "iblbake: error: job {} ({} -> {}): {e}\n",
+                    r.job, r.probe, r.output
+                )
+            }))
+            .collect();
+        bar.suspend(|| lines.iter().for_each(|l| say(l)));
+        if args.json {
+            if let Ok(mut err) = stdout_error.lock() {
+                if err.is_none() {
+                    if let Err(e) = print_json(r) {
+                        *err = Some(e);
+                    }
+                }
+            }
+        }
+        bar.inc(1);
+    };
+    let cache = iblbake::bake::lut_cache::default_dir();
+    let reports = iblbake::batch::run(
+        &batch,
+        &selected,
+        &backends,
+        &RunConfig {
+            threads,
+            force: args.force,
+            depfiles: args.depfiles,
+            lut_cache: cache.as_deref(),
+        },
+        &on_done,
+    )?;
+    let failed = reports.iter().filter(|r| r.error.is_some()).count();
+    let fresh = reports.iter().filter(|r| r.up_to_date).count();
+    if tty {
+        bar.finish_and_clear();
+        say(&format!(
+            "iblbake: {} job(s): {} baked, {fresh} up to date, {failed} failed\n",
+            reports.len(),
+            reports.len() - fresh - failed
+        ));
+    }
+    if let Some(e) = stdout_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        return Err(e.into());
+    }
+    if failed > 0 {
+        bail!("{failed} of {} job(s) failed", reports.len());
+    }
+    Ok(())
+}
