@@ -8,6 +8,9 @@ command -v cmake >/dev/null || need_apt+=(cmake)
 command -v ninja >/dev/null || need_apt+=(ninja-build)
 # The software Vulkan driver (lavapipe) the GPU tests run on when there is no GPU.
 [ -e /usr/share/vulkan/icd.d/lvp_icd.x86_64.json ] || need_apt+=(mesa-vulkan-drivers libvulkan1)
+# The one-node Slurm cluster of the batch round-trip test (scripts/slurm-cluster.sh).
+{ command -v slurmctld && command -v slurmd && command -v sbatch; } >/dev/null || need_apt+=(slurm-wlm)
+{ command -v munged && command -v mungekey; } >/dev/null || need_apt+=(munge)
 if [ ${#need_apt[@]} -gt 0 ]; then
   echo "test.sh: installing ${need_apt[*]}" >&2
   apt-get update -qq && apt-get install -y -qq --no-install-recommends "${need_apt[@]}" >/dev/null

@@ -3,6 +3,7 @@
 mod util;
 
 mod bake;
+mod batch;
 mod cli;
 mod formats;
 mod golden;

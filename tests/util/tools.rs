@@ -11,7 +11,7 @@ pub fn tools_required() -> bool {
         || std::env::var("CI").is_ok_and(|v| v == "true" || v == "1")
 }
 
-fn skip(what: &str, how: &str) -> Option<PathBuf> {
+pub fn skip(what: &str, how: &str) -> Option<PathBuf> {
     if tools_required() {
         panic!("{what} is required here (CI / IBLBAKE_REQUIRE_TOOLS) but missing: {how}");
     }
@@ -69,6 +69,22 @@ pub fn oiio_python() -> Option<PathBuf> {
         skip(
             "OpenImageIO (python3 -c 'import OpenImageIO')",
             "pip install openimageio",
+        )
+    }
+}
+
+/// Ninja (Debian `ninja-build`, installed by scripts/test.sh).
+pub fn ninja() -> Option<PathBuf> {
+    let ok = Command::new("ninja")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if ok {
+        Some(PathBuf::from("ninja"))
+    } else {
+        skip(
+            "ninja",
+            "apt-get install ninja-build, or run scripts/test.sh",
         )
     }
 }
