@@ -67,9 +67,10 @@ fn touch(p: &Path) {
 fn parallel_batch_with_one_bad_probe_bakes_the_others_and_exits_2() {
     let dir = util::test_dir("batch_parallel");
     probes(&dir, 4, 32);
-    // An EXR's magic number, then nothing: a decode error.
+    // An EXR's magic number, then nothing: a decode error, in the first job (so that
+    // stopping at the first failure would show).
     std::fs::write(
-        dir.join("probes/p9-bad.exr"),
+        dir.join("probes/p-bad.exr"),
         [0x76, 0x2f, 0x31, 0x01, 2, 0],
     )
     .unwrap();
@@ -89,7 +90,7 @@ fn parallel_batch_with_one_bad_probe_bakes_the_others_and_exits_2() {
         let out = dir.join(r["output"].as_str().unwrap());
         if r["probe"].as_str().unwrap().contains("bad") {
             let e = r["error"].as_str().unwrap();
-            assert!(e.contains("p9-bad.exr"), "{e}");
+            assert!(e.contains("p-bad.exr") && e.contains("cannot decode"), "{e}");
             assert!(!out.exists(), "a failed job writes nothing");
         } else {
             assert!(r["error"].is_null(), "{r}");
@@ -104,7 +105,7 @@ fn parallel_batch_with_one_bad_probe_bakes_the_others_and_exits_2() {
     let lines: Vec<&str> = err.lines().filter(|l| l.contains("error")).collect();
     assert_eq!(lines.len(), 2, "{err}");
     assert!(
-        lines[0].contains("job 4") && lines[0].contains("p9-bad.exr"),
+        lines[0].contains("job 0") && lines[0].contains("p-bad.exr"),
         "{err}"
     );
     assert!(lines[1].contains("1 of 5 job(s) failed"), "{err}");
