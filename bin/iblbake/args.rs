@@ -91,9 +91,14 @@ pub enum Command {
     Batch {
         /// The jobs file; its probe and output paths are relative to it.
         jobs_file: PathBuf,
-        /// Jobs at once (default: the cores); each job's kernels share the same threads.
+        /// Jobs at once (default: the cores). Their kernels share one pool of --threads
+        /// threads, so -j 1 bakes one probe at a time on every core.
         #[arg(short = 'j', long = "jobs", value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
         jobs: Option<u32>,
+        /// Threads of the pool every job's kernels share (default: the cores, or
+        /// RAYON_NUM_THREADS); at least -j.
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
+        threads: Option<u32>,
         /// Rebake every job, even those whose folder is up to date.
         #[arg(long)]
         force: bool,

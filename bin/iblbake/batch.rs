@@ -13,6 +13,7 @@ use std::sync::Mutex;
 /// The `batch` subcommand's arguments.
 pub struct BatchArgs {
     pub jobs_file: PathBuf,
+    pub jobs: Option<usize>,
     pub threads: Option<usize>,
     pub force: bool,
     pub json: bool,
@@ -37,6 +38,9 @@ pub fn run(args: &BatchArgs) -> Result<()> {
     if let Some(what) = args.emit {
         if args.force {
             bail!("--force with --emit: the emitted commands are incremental; rebake with `iblbake batch --force` itself");
+        }
+        if args.jobs.is_some() {
+            bail!("-j with --emit: the scheduler decides how many jobs run at once (ninja -j, the Slurm array); --threads sets each job's threads");
         }
         let ctx = EmitContext {
             exe: std::env::current_exe()?,
@@ -66,9 +70,13 @@ pub fn run(args: &BatchArgs) -> Result<()> {
             say(&format!("iblbake: info: {notice}\n"));
         }
     });
-    let threads = args
-        .threads
+    // RAYON_NUM_THREADS (as rayon's own default reads it), else the cores.
+    let cores = std::env::var("RAYON_NUM_THREADS")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+        .filter(|&n| n > 0)
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, std::num::NonZero::get));
+    let (jobs, threads) = (args.jobs.unwrap_or(cores), args.threads.unwrap_or(cores));
     let bar = if tty {
         let bar = indicatif::ProgressBar::with_draw_target(
             Some(selected.len() as u64),
@@ -122,6 +130,7 @@ pub fn run(args: &BatchArgs) -> Result<()> {
         &selected,
         &backends,
         &RunConfig {
+            jobs,
             threads,
             force: args.force,
             depfiles: args.depfiles,

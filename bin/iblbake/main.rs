@@ -152,6 +152,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Batch {
             jobs_file,
             jobs,
+            threads,
             force,
             json,
             only,
@@ -159,7 +160,8 @@ fn run(cli: Cli) -> Result<()> {
             emit,
         } => batch::run(&batch::BatchArgs {
             jobs_file,
-            threads: jobs.map(|j| j as usize),
+            jobs: jobs.map(|j| j as usize),
+            threads: threads.map(|t| t as usize),
             force,
             json,
             only,

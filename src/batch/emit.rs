@@ -16,7 +16,7 @@ pub struct EmitContext {
     pub exe: PathBuf,
     /// The folder the paths are relative to (where the emitting command ran).
     pub cwd: PathBuf,
-    /// `-j` given to the emitting command, passed on.
+    /// `--threads` given to the emitting command: each job's kernel threads.
     pub threads: Option<usize>,
     /// `--json` given to the emitting command, passed on.
     pub json: bool,
@@ -102,12 +102,16 @@ pub fn ninja(batch: &Batch, selected: &[usize], ctx: &EmitContext) -> Result<Str
         "iblbake = {}",
         ninja_value(&shell_quote(&ctx.exe.to_string_lossy()))
     );
-    let _ = writeln!(s, "jobs = {}\n", ninja_value(&shell_quote(&jobs_file)));
+    let _ = writeln!(s, "jobs = {}", ninja_value(&shell_quote(&jobs_file)));
+    let _ = writeln!(
+        s,
+        "# Kernel threads per edge: ninja -j N runs N edges at once, so keep N x threads near the cores."
+    );
+    let _ = writeln!(s, "threads = {}\n", ctx.threads.unwrap_or(1));
     let _ = writeln!(s, "rule iblbake");
     let _ = writeln!(
         s,
-        "  command = $iblbake batch $jobs --only $only --depfiles -j {}{}",
-        ctx.threads.unwrap_or(1),
+        "  command = $iblbake batch $jobs --only $only --depfiles --threads $threads{}",
         if ctx.json { " --json" } else { "" }
     );
     let _ = writeln!(s, "  description = iblbake $only");
@@ -172,7 +176,7 @@ fn one(s: &str) -> String {
 
 /// The sbatch script of the `selected` jobs: a job array with one task per job, task
 /// K running `iblbake batch JOBS --only K` in `ctx.cwd` on `SLURM_CPUS_PER_TASK`
-/// threads. Resubmitting it skips the jobs that are up to date.
+/// threads (the Slurm default, 1, when the submission does not say). Resubmitting it skips the jobs that are up to date.
 ///
 /// # Errors
 /// [`Error::InvalidParameter`] when there is no job to submit.
@@ -211,8 +215,9 @@ pub fn slurm(batch: &Batch, selected: &[usize], ctx: &EmitContext) -> Result<Str
     );
     let _ = writeln!(
         s,
-        "exec \"$IBLBAKE\" batch {} --only \"$SLURM_ARRAY_TASK_ID\" -j \"${{SLURM_CPUS_PER_TASK:-1}}\"{}",
+        "exec \"$IBLBAKE\" batch {} --only \"$SLURM_ARRAY_TASK_ID\" --threads \"${{SLURM_CPUS_PER_TASK:-{}}}\"{}",
         shell_quote(&jobs_file),
+        ctx.threads.unwrap_or(1),
         if ctx.json { " --json" } else { "" }
     );
     Ok(s)

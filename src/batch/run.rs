@@ -1,7 +1,8 @@
-//! Running a batch: the jobs in parallel on one rayon pool of `threads` workers, whose
-//! kernels run on the same pool (so `-j 2` on 2 cores is 2 threads, never 2 x 2). Each
-//! worker takes the next job when it finishes one, so at most `threads` jobs (and
-//! their probes) are in memory at once. A failing job is reported and the others go on.
+//! Running a batch: `jobs` job takers on one rayon pool of `threads` workers (at least
+//! `jobs`), whose kernels run on the same pool, so `-j 2` on 2 cores is 2 threads, never
+//! 2 x 2, and `-j 1` is one job at a time with its kernels on every core. Each taker
+//! takes the next job when it finishes one, so at most `jobs` jobs (and their probes)
+//! are in memory at once. A failing job is reported and the others go on.
 
 use super::{Batch, JobSpec};
 use crate::backend::{Backend, BackendChoice, Selection};
@@ -17,7 +18,9 @@ use std::time::Instant;
 /// How to run a batch.
 #[derive(Clone, Copy, Debug)]
 pub struct RunConfig<'a> {
-    /// Worker threads (jobs at once; their kernels share the same threads).
+    /// Jobs at once (`-j`).
+    pub jobs: usize,
+    /// Threads of the pool the jobs' kernels share (`--threads`; raised to `jobs`).
     pub threads: usize,
     /// Rebake even the jobs whose folder is up to date.
     pub force: bool,
@@ -199,7 +202,8 @@ pub fn run(
     config: &RunConfig<'_>,
     on_done: &(dyn Fn(&JobReport) + Sync),
 ) -> Result<Vec<JobReport>> {
-    let threads = config.threads.max(1);
+    let takers = config.jobs.clamp(1, selected.len().max(1));
+    let threads = config.threads.max(takers);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .thread_name(|i| format!("iblbake-batch-{i}"))
@@ -207,10 +211,13 @@ pub fn run(
         .map_err(|e| Error::invalid("-j", threads, e.to_string()))?;
     let next = AtomicUsize::new(0);
     let reports: Mutex<Vec<Option<JobReport>>> = Mutex::new(vec![None; selected.len()]);
-    // One job taker per worker (broadcast: exactly one on each thread, so none of them
-    // can be stolen and nested inside another's kernel); the kernels' own parallel
-    // loops run on the same workers.
-    pool.broadcast(|_| loop {
+    // The job takers are the first `takers` workers (a broadcast runs once on each
+    // worker, so no taker can be stolen and nested inside another's kernel); the
+    // others return at once and, with the takers, run the kernels' parallel loops.
+    pool.broadcast(|ctx| loop {
+        if ctx.index() >= takers {
+            break;
+        }
         let n = next.fetch_add(1, Ordering::Relaxed);
         let Some(&k) = selected.get(n) else { break };
         let job = &batch.jobs[k];
