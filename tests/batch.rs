@@ -69,11 +69,7 @@ fn parallel_batch_with_one_bad_probe_bakes_the_others_and_exits_2() {
     probes(&dir, 4, 32);
     // An EXR's magic number, then nothing: a decode error, in the first job (so that
     // stopping at the first failure would show).
-    std::fs::write(
-        dir.join("probes/p-bad.exr"),
-        [0x76, 0x2f, 0x31, 0x01, 2, 0],
-    )
-    .unwrap();
+    std::fs::write(dir.join("probes/p-bad.exr"), [0x76, 0x2f, 0x31, 0x01, 2, 0]).unwrap();
     std::fs::write(
         dir.join("jobs.toml"),
         format!("{TINY}\n[[job]]\nprobe = \"probes/*.exr\"\noutput = \"out-{{stem}}\"\n"),
@@ -90,7 +86,10 @@ fn parallel_batch_with_one_bad_probe_bakes_the_others_and_exits_2() {
         let out = dir.join(r["output"].as_str().unwrap());
         if r["probe"].as_str().unwrap().contains("bad") {
             let e = r["error"].as_str().unwrap();
-            assert!(e.contains("p-bad.exr") && e.contains("cannot decode"), "{e}");
+            assert!(
+                e.contains("p-bad.exr") && e.contains("cannot decode"),
+                "{e}"
+            );
             assert!(!out.exists(), "a failed job writes nothing");
         } else {
             assert!(r["error"].is_null(), "{r}");
