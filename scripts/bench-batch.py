@@ -73,7 +73,12 @@ def main():
                 full_job_s.append(statistics.mean(r["seconds"] for r in recs))
     fresh = {1: [], 2: []}
     fresh_job_s = []
+    one = []
     for _ in range(a.fresh_runs):
+        # One up-to-date job: the fixed cost of a run (process, jobs file, backend probe).
+        wall, recs = run(a.exe, work, ["--only", "0"], env)
+        assert recs[0]["up_to_date"]
+        one.append(wall)
         for j in (1, 2):
             wall, recs = run(a.exe, work, ["-j", str(j)], env)
             assert all(r["up_to_date"] for r in recs)
@@ -85,13 +90,15 @@ def main():
                             capture_output=True, text=True).stdout.strip()
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo")
                 if l.startswith("model name")), "unknown CPU")
-    raw = {"n": n, "full_wall": full, "fresh_wall": fresh, "full_job_seconds": full_job_s,
-           "fresh_job_seconds": fresh_job_s}
+    raw = {"n": n, "full_wall": full, "fresh_wall": fresh, "fresh_one_job_wall": one,
+           "full_job_seconds": full_job_s, "fresh_job_seconds": fresh_job_s}
     out.mkdir(parents=True, exist_ok=True)
     (out / "raw.json").write_text(json.dumps(raw, indent=1) + "\n")
     f1, f2 = med(full[1]), med(full[2])
     u1, u2 = med(fresh[1]), med(fresh[2])
     fj, uj = med(full_job_s), med(fresh_job_s)
+    o1 = med(one)
+    marginal = (u1 - o1) / (n - 1)
     cmd = " ".join(["python3", "scripts/bench-batch.py", *sys.argv[1:]])
     text = f"""# Batch throughput ({date})
 
@@ -112,13 +119,15 @@ is the mean of the records' in-process `seconds`.
 |---|---|---|---|
 | full bake of {n} probes (`--force`), wall | {f1:.2f} s | {f2:.2f} s | {f1 / f2:.2f}x |
 | up-to-date re-run of {n} probes, wall | {u1:.3f} s | {u2:.3f} s | |
+| up-to-date re-run of one job (`--only 0`), wall: the fixed cost of a run | {o1:.3f} s | | |
 
 | per job (-j 1) | seconds | share of a full bake |
 |---|---|---|
 | full bake, whole run / N | {f1 / n:.3f} | 100 % |
-| up-to-date re-run, whole run / N | {u1 / n:.4f} | {100 * u1 / f1:.2f} % |
+| up-to-date re-run, whole run / N (the fixed cost shared by only {n} jobs) | {u1 / n:.4f} | {100 * u1 / f1:.2f} % |
+| up-to-date re-run, each job beyond the first: (run of {n} - run of 1) / {n - 1} | {marginal:.4f} | {100 * marginal / (f1 / n):.2f} % |
 | full bake, in-process job time | {fj:.3f} | 100 % |
-| up-to-date skip, in-process job time (hash the probe, stat and hash the {9} files) | {uj:.4f} | {100 * uj / fj:.2f} % |
+| up-to-date skip, in-process job time (lock, hash the probe, hash the 9 files, touch the record) | {uj:.4f} | {100 * uj / fj:.2f} % |
 
 Target: an up-to-date job under 2 % of a full bake.
 """
