@@ -121,7 +121,6 @@ ReturnToService=2
 MailProg=/bin/true
 MpiDefault=none
 SwitchType=switch/none
-LaunchParameters=enable_nss_slurm
 SlurmctldTimeout=30
 SlurmdTimeout=30
 InactiveLimit=0
