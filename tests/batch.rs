@@ -332,8 +332,10 @@ fn a_killed_batch_leaves_every_folder_complete_and_a_rerun_finishes() {
             assert!(intact(f), "{when}: {} is not a complete set", f.display());
         }
     };
-    let t0 = Instant::now();
+    // A first run (which may build the cached LUTs), then a timed rebake.
     assert!(spawn(false).wait().unwrap().success());
+    let t0 = Instant::now();
+    assert!(spawn(true).wait().unwrap().success());
     let full = t0.elapsed();
     check("after a full run", false);
     // The first bake killed half way, then rebakes (--force) killed at several points.
