@@ -70,8 +70,8 @@ fn bad_input_is_one_line_exit_2_and_nothing_written() {
     )
     .unwrap();
     let cases: &[(&[&str], &str)] = &[
-        (&["lut", "--size", "0", "-o", "x.ktx2"], "1..=16384"),
-        (&["lut", "--size", "16385", "-o", "x.ktx2"], "1..=16384"),
+        (&["lut", "--size", "0", "-o", "x.ktx2"], "1..=1024"),
+        (&["lut", "--size", "1025", "-o", "x.ktx2"], "1..=1024"),
         (&["lut", "--size", "4x", "-o", "x.ktx2"], "size"),
         (&["lut", "--variant", "ggx", "-o", "x.ktx2"], "--variant"),
         (&["lut", "-o", "x.jpg"], "x.jpg"),
@@ -148,7 +148,7 @@ fn help_shows_defaults() {
     assert!(
         out.contains("[default: smith]")
             && out.contains("[default: 128]")
-            && out.contains("[default: rg16f]"),
+            && out.contains("default rg16f"),
         "{out}"
     );
 }

@@ -133,13 +133,15 @@ fn golden_luts() {
             variant,
             "--size",
             size,
-            "--format",
-            format,
             "--backend",
             "cpu",
             "-o",
             out.to_str().unwrap(),
         ];
+        // --format belongs to .ktx2 (the .png and .exr rows were made with the default).
+        if file.ends_with(".ktx2") {
+            args.extend(["--format", format]);
+        }
         if zstd != "-" {
             args.extend(["--zstd", zstd]);
         }

@@ -78,6 +78,10 @@ pub enum Command {
         /// probe bytes, settings, backend and tool version) with every file intact.
         #[arg(long)]
         incremental: bool,
+        /// Memory the bake may use, e.g. 4G or 512M (default: three quarters of RAM). A
+        /// bake that would need more is refused before any work, saying what it needs.
+        #[arg(long, value_parser = parse_bytes)]
+        max_memory: Option<u64>,
     },
     /// Build a split-sum BRDF look-up table (docs/conventions.md, "Split-sum BRDF
     /// look-up table"): x = NdotV, y = perceptual roughness, texel centres.
@@ -87,15 +91,15 @@ pub enum Command {
         /// albedo in R).
         #[arg(long, value_enum, default_value_t = LutVariant::Smith)]
         variant: LutVariant,
-        /// Size: N (square) or WxH, each side 1..=16384.
+        /// Size: N (square) or WxH, each side 1..=1024.
         #[arg(long, default_value = "128", value_parser = lut_size)]
         size: (u32, u32),
         /// Output file; the extension picks the container: .ktx2, .png (16-bit), .exr (f32).
         #[arg(short = 'o', long)]
         output: PathBuf,
-        /// Pixel format of a .ktx2 output.
-        #[arg(long, value_enum, default_value_t = LutFormat::Rg16f)]
-        format: LutFormat,
+        /// Pixel format of a .ktx2 output (default rg16f; .png is 16-bit, .exr f32).
+        #[arg(long, value_enum)]
+        format: Option<LutFormat>,
         /// Supercompress a .ktx2 output with zstd at this level (1..=22).
         #[arg(long, value_parser = clap::value_parser!(i32).range(1..=22))]
         zstd: Option<i32>,
@@ -131,7 +135,26 @@ pub enum Command {
     },
 }
 
-/// `--size` of `lut`: N or WxH, each side 1..=16384.
+/// A byte count: a number with an optional K, M, G or T suffix (powers of 1024).
+pub fn parse_bytes(s: &str) -> Result<u64, String> {
+    let t = s.trim();
+    let (num, shift) = match t.chars().last().map(|c| c.to_ascii_uppercase()) {
+        Some('K') => (&t[..t.len() - 1], 10),
+        Some('M') => (&t[..t.len() - 1], 20),
+        Some('G') => (&t[..t.len() - 1], 30),
+        Some('T') => (&t[..t.len() - 1], 40),
+        _ => (t, 0),
+    };
+    let v: f64 = num
+        .parse()
+        .map_err(|_| format!("invalid size {s:?}: expected e.g. 512M or 4G"))?;
+    if !(v.is_finite() && v > 0.0) {
+        return Err(format!("invalid size {s:?}: must be positive"));
+    }
+    Ok((v * 2f64.powi(shift)) as u64)
+}
+
+/// `--size` of `lut`: N or WxH, each side 1..=1024.
 fn lut_size(s: &str) -> Result<(u32, u32), String> {
     parse_size(s, iblbake::plan::lut::MAX_SIZE)
 }
@@ -169,6 +192,11 @@ mod tests {
         assert!(parse_size("16385", 16384).is_err());
         assert!(parse_size("12x", 16384).is_err());
         assert!(parse_size("abc", 16384).is_err());
+        assert_eq!(parse_bytes("512M"), Ok(512 << 20));
+        assert_eq!(parse_bytes("1.5g"), Ok(3 << 29));
+        assert_eq!(parse_bytes("2T"), Ok(2 << 40));
+        assert_eq!(parse_bytes("4096"), Ok(4096));
+        assert!(parse_bytes("0").is_err() && parse_bytes("lots").is_err());
     }
 
     #[test]

@@ -11,7 +11,7 @@ use iblbake::bake::{BakeJob, Event};
 use iblbake::plan::fast::Preset;
 use iblbake::plan::lut::LutPlan;
 use iblbake::plan::settings::{BakeOptions, BakeSettings, Quality};
-use iblbake::texture::PixelFormat;
+use iblbake::texture::{LutFormat, PixelFormat};
 use std::io::Write;
 use std::process::ExitCode;
 
@@ -75,6 +75,7 @@ fn run(cli: Cli) -> Result<()> {
             backend,
             no_lut_cache,
             incremental,
+            max_memory,
         } => {
             // Validate every argument before reading the probe.
             let settings = BakeSettings::build(&BakeOptions {
@@ -87,6 +88,8 @@ fn run(cli: Cli) -> Result<()> {
                 quality: quality.into(),
                 sanitize,
             })?;
+            let max_memory = max_memory.unwrap_or_else(iblbake::bake::default_max_memory);
+            settings.check_memory(0, 0, max_memory)?;
             iblbake::io::output_set::check_target(&output)?;
             let backend = open_backend(backend, settings.quality)?;
             // Progress on stderr only when it is a terminal: a build system sees nothing.
@@ -120,6 +123,7 @@ fn run(cli: Cli) -> Result<()> {
                     backend: &backend,
                     lut_cache: cache.as_deref(),
                     incremental,
+                    max_memory,
                 },
                 &events,
             );
@@ -134,9 +138,7 @@ fn run(cli: Cli) -> Result<()> {
                 say(&format!("iblbake: warning: {w}\n"));
             }
             if json {
-                let mut out = std::io::stdout().lock();
-                writeln!(out, "{}", serde_json::to_string_pretty(&run.summary)?)?;
-                out.flush()?;
+                print_stdout(&(serde_json::to_string_pretty(&run.summary)? + "\n"))?;
             }
             Ok(())
         }
@@ -158,9 +160,15 @@ fn run(cli: Cli) -> Result<()> {
             backend,
         } => {
             // Validate everything before any work.
-            iblbake::io::Container::from_path(&output)?;
+            let container = iblbake::io::Container::from_path(&output)?;
+            if container != iblbake::io::Container::Ktx2 && (format.is_some() || zstd.is_some()) {
+                anyhow::bail!(
+                    "{}: --format and --zstd apply to .ktx2 only (.png is 16-bit, .exr is f32)",
+                    output.display()
+                );
+            }
             check_output_folder(&output)?;
-            let format: PixelFormat = format.into();
+            let format: PixelFormat = format.unwrap_or(LutFormat::Rg16f).into();
             let plan = LutPlan::new(w, h, variant)?;
             let backend = open_backend(backend, Quality::Fast(Preset::Default))?;
             let lut = backend.brdf_lut(&plan)?;
@@ -298,9 +306,13 @@ fn check_output_folder(output: &std::path::Path) -> Result<()> {
 }
 
 fn info(path: &std::path::Path, json: bool) -> Result<()> {
-    let probe = iblbake::io::read_probe(path)?;
+    use std::fmt::Write as _;
+    let bytes = iblbake::io::read_input(path, iblbake::bake::default_max_memory())?;
+    let probe = iblbake::io::decode_probe(path, &bytes)?;
+    drop(bytes);
     let s = probe.stats();
-    let mut out = std::io::stdout().lock();
+    // Formatted first, then written once: a full or closed stdout is one error.
+    let mut out = String::new();
     if json {
         let v = serde_json::json!({
             "file": path.display().to_string(),
@@ -317,7 +329,7 @@ fn info(path: &std::path::Path, json: bool) -> Result<()> {
                            "direction": s.brightest_direction, "value": s.brightest_value },
         });
         writeln!(out, "{}", serde_json::to_string_pretty(&v)?)?;
-        return Ok(());
+        return print_stdout(&out);
     }
     let ch = ["R", "G", "B"];
     writeln!(out, "file:      {}", path.display())?;
@@ -362,5 +374,14 @@ fn info(path: &std::path::Path, json: bool) -> Result<()> {
         "brightest texel:   ({}, {}) direction ({:+.5}, {:+.5}, {:+.5}) value {:.6e} {:.6e} {:.6e}",
         s.brightest_texel.0, s.brightest_texel.1, d[0], d[1], d[2], v[0], v[1], v[2]
     )?;
-    Ok(())
+    print_stdout(&out)
+}
+
+/// Writes `text` to stdout; a closed pipe is the reader's choice (main exits 0), any
+/// other failure is an error.
+fn print_stdout(text: &str) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .context("writing to stdout")
 }

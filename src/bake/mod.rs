@@ -17,7 +17,7 @@ use crate::bake::probe::ProbeReport;
 use crate::bake::stage::{Progress, Stage, StageClock};
 use crate::bake::write::WrittenFile;
 use crate::plan::settings::BakeSettings;
-use crate::{Error, Result};
+use crate::Result;
 use sha2::{Digest, Sha256};
 use std::path::Path;
 
@@ -80,6 +80,23 @@ pub struct BakeJob<'a> {
     pub lut_cache: Option<&'a Path>,
     /// Skip the bake when the folder holds this very bake, intact.
     pub incremental: bool,
+    /// Bytes the bake may use ([`BakeSettings::memory_estimate`] is checked against it
+    /// before any work, and no more of the probe file than this is read).
+    pub max_memory: u64,
+}
+
+/// The default `--max-memory`: three quarters of this machine's RAM (`/proc/meminfo`),
+/// else 8 GiB.
+#[must_use]
+pub fn default_max_memory() -> u64 {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|t| {
+            let line = t.lines().find(|l| l.starts_with("MemTotal:"))?;
+            let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+            Some(kib * 1024 / 4 * 3)
+        })
+        .unwrap_or(8 << 30)
 }
 
 /// What a bake reports while it runs.
@@ -118,12 +135,15 @@ pub fn run(job: &BakeJob<'_>, events: &dyn Fn(Event<'_>)) -> Result<BakeRun> {
         backend,
         lut_cache,
         incremental,
+        max_memory,
     } = *job;
     let progress = |p: Progress| events(Event::Progress(p));
     let mut clock = StageClock::new(Stage::planned(settings, backend).len(), &progress);
     let set = crate::io::output_set::SetWriter::begin(output, &|| events(Event::Waiting(output)))?;
-    // The probe is read once: its bytes are hashed and decoded.
-    let bytes = std::fs::read(probe).map_err(|e| Error::io(probe, e))?;
+    settings.check_memory(0, 0, max_memory)?;
+    // The probe is read once (a file, a FIFO or `-` for stdin): its bytes are hashed and
+    // decoded.
+    let bytes = crate::io::read_input(probe, max_memory)?;
     let source_hash = sha256_hex(&bytes);
     let stamp = stamp(settings, backend, &source_hash);
     let summary = |files, probe_report, warnings, stages: &[(Stage, f64)]| BakeSummary {
@@ -157,6 +177,7 @@ pub fn run(job: &BakeJob<'_>, events: &dyn Fn(Event<'_>)) -> Result<BakeRun> {
         }
     }
     let mut equirect = crate::io::decode_probe(probe, &bytes)?;
+    settings.check_memory(equirect.len() as u64, bytes.len() as u64, max_memory)?;
     drop(bytes);
     let probe_report = probe::prepare(&mut equirect, probe, settings.sanitize)?;
     clock.done(Stage::Decode);

@@ -156,6 +156,7 @@ pub fn run(cfg: &BenchConfig, gpu: Option<&Backend>, log: &dyn Fn(&str)) -> Resu
                         backend,
                         lut_cache: Some(&lut_dir),
                         incremental: false,
+                        max_memory: crate::bake::default_max_memory(),
                     },
                     &|_| {},
                 )?;

@@ -13,6 +13,40 @@ use crate::texture::{Equirect, PixelFormat};
 use crate::{Error, Result};
 use std::path::Path;
 
+/// Reads a whole input file, `-` meaning standard input; pipes and FIFOs are read to
+/// their end like files. At most `limit` bytes are read: a larger input is an error,
+/// so memory is sized by what arrives, never by what a name or header claims.
+///
+/// # Errors
+/// [`Error::Io`] if it cannot be read, [`Error::InvalidInput`] above `limit`.
+pub fn read_input(path: &Path, limit: u64) -> Result<Vec<u8>> {
+    use std::io::Read;
+    let mut bytes = Vec::new();
+    let read = if path.as_os_str() == "-" {
+        std::io::stdin()
+            .lock()
+            .take(limit.saturating_add(1))
+            .read_to_end(&mut bytes)
+    } else {
+        let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        if f.metadata().is_ok_and(|m| m.is_dir()) {
+            return Err(Error::InvalidInput {
+                path: path.to_path_buf(),
+                reason: "is a folder, not a probe file".into(),
+            });
+        }
+        f.take(limit.saturating_add(1)).read_to_end(&mut bytes)
+    };
+    read.map_err(|e| Error::io(path, e))?;
+    if bytes.len() as u64 > limit {
+        return Err(Error::InvalidInput {
+            path: path.to_path_buf(),
+            reason: format!("is larger than --max-memory ({limit} bytes)"),
+        });
+    }
+    Ok(bytes)
+}
+
 /// Reads and decodes a probe file ([`decode_probe`]).
 ///
 /// # Errors

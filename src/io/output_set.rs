@@ -153,8 +153,9 @@ pub fn check_target(dir: &Path) -> Result<()> {
         .filter(|n| !known(n))
         .collect();
     if !foreign.is_empty() {
-        let mut shown: Vec<&str> = foreign.iter().map(String::as_str).take(3).collect();
+        let mut shown: Vec<&str> = foreign.iter().map(String::as_str).collect();
         shown.sort_unstable();
+        shown.truncate(3);
         return Err(Error::InvalidInput {
             path: dir.to_path_buf(),
             reason: format!(

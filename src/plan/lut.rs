@@ -23,7 +23,9 @@ use crate::{Error, Result};
 use std::f64::consts::PI;
 
 /// Largest LUT or texture side accepted.
-pub const MAX_SIZE: u32 = 16384;
+/// Largest LUT side accepted: a 1024^2 LUT takes ~1.5 min on 2 cores (the lattice is
+/// 4181 points per texel and segment for GGX, 17711 for Charlie), engines use 32-512.
+pub const MAX_SIZE: u32 = 1024;
 
 /// Default LUT side.
 pub const DEFAULT_SIZE: u32 = 128;

@@ -128,6 +128,10 @@ pub const DEFAULT_FACE: u32 = 256;
 pub const DEFAULT_MIN_FACE: u32 = 16;
 /// Default irradiance face size.
 pub const DEFAULT_IRRADIANCE_FACE: u32 = 32;
+/// Largest irradiance face: the cosine-convolved irradiance holds nothing finer than a
+/// few degrees (SH9 represents it to ~1 %), engines use 16-64, and the cost grows as the
+/// face squared times the source.
+pub const MAX_IRRADIANCE_FACE: u32 = 256;
 /// The LUTs a bake writes, in order.
 pub const BAKE_LUTS: [LutVariant; 2] = [LutVariant::Schlick, LutVariant::Smith];
 
@@ -202,7 +206,7 @@ impl BakeSettings {
     /// [`Error::InvalidParameter`] naming the option and its valid range.
     pub fn build(options: &BakeOptions) -> Result<BakeSettings> {
         let plan = SpecularPlan::new(options.size, options.min_face, options.roughness_map)?;
-        let max = crate::plan::lut::MAX_SIZE;
+        let max = MAX_IRRADIANCE_FACE;
         if options.irradiance_size == 0 || options.irradiance_size > max {
             return Err(Error::invalid(
                 "--irradiance-size",
@@ -306,6 +310,62 @@ impl BakeSettings {
                 format!(
                     "the brute-force reference needs ~{work:.1e} evaluations for a {width}x{height} probe into a {} cube (limit {REFERENCE_BUDGET:.0e}); use a smaller probe or --size",
                     self.face_size
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl BakeSettings {
+    /// Peak memory of a bake of a probe of `probe_texels` texels read from a file of
+    /// `file_bytes` bytes, in bytes. Measured (release, this machine kind): a level-0-only
+    /// bake peaks at ~52 bytes per level-0 texel (the resample's pair of cubes, the
+    /// cubes, their RGBA copy and the encoded bytes); the mips add a third; the probe is
+    /// 12 bytes per texel plus its mask and the file's bytes while it decodes.
+    #[must_use]
+    pub fn memory_estimate(&self, probe_texels: u64, file_bytes: u64) -> u64 {
+        let cube = |n: u32| 6 * u64::from(n) * u64::from(n);
+        let per_texel: u64 = match self.format {
+            PixelFormat::Rgba32f | PixelFormat::Rg32f => 82,
+            _ => 70,
+        };
+        let specular = if self.outputs.has(Output::Specular) {
+            cube(self.face_size) * per_texel
+        } else {
+            0
+        };
+        let irradiance = if self.outputs.has(Output::Irradiance) {
+            cube(self.irradiance_size) * per_texel
+        } else {
+            0
+        };
+        let source = self.fast.as_ref().map_or(0, |f| cube(f.source_size) * 60);
+        const BASE: u64 = 64 << 20;
+        BASE + specular + irradiance + source + probe_texels * 13 + file_bytes
+    }
+
+    /// Fails if [`BakeSettings::memory_estimate`] exceeds `limit` bytes, saying what the
+    /// bake would need.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `--max-memory`.
+    pub fn check_memory(&self, probe_texels: u64, file_bytes: u64, limit: u64) -> Result<()> {
+        let need = self.memory_estimate(probe_texels, file_bytes);
+        if need > limit {
+            let gib = |b: u64| b as f64 / f64::from(1u32 << 30);
+            return Err(Error::invalid(
+                "--max-memory",
+                format!("{:.1}G", gib(limit)),
+                format!(
+                    "this bake would need ~{:.1} GiB (--size {}{}); lower --size or raise --max-memory",
+                    gib(need),
+                    self.face_size,
+                    if probe_texels > 0 {
+                        format!(", a {probe_texels}-texel probe")
+                    } else {
+                        String::new()
+                    }
                 ),
             ));
         }

@@ -4,6 +4,12 @@
 use crate::{Error, Result};
 use std::fmt;
 
+/// Largest specular face accepted (a power of two; 1024 takes ~40 s on 2 cores today,
+/// 2048 a few minutes, so larger faces wait for a coarser far field). Its memory is
+/// checked against
+/// `--max-memory` before any work (`BakeSettings::memory_estimate`).
+pub const MAX_FACE: u32 = 2048;
+
 /// How mip level m of M maps to perceptual roughness r.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -79,23 +85,23 @@ impl SpecularPlan {
     /// `min_face <= face_size`): 256 -> 16 gives 5 levels.
     ///
     /// # Errors
-    /// [`Error::InvalidParameter`] for sizes that are not powers of two, above 16384,
-    /// or a `min_face` above `face_size`.
+    /// [`Error::InvalidParameter`] for sizes that are not powers of two, above
+    /// [`MAX_FACE`], or a `face_size` below `min_face`.
     pub fn new(face_size: u32, min_face: u32, mapping: RoughnessMapping) -> Result<Self> {
         for (name, v) in [("--size", face_size), ("--min-face", min_face)] {
-            if !v.is_power_of_two() || v > crate::plan::lut::MAX_SIZE {
+            if !v.is_power_of_two() || v > MAX_FACE {
                 return Err(Error::invalid(
                     name,
                     v,
-                    "must be a power of two in 1..=16384",
+                    format!("must be a power of two in 1..={MAX_FACE}"),
                 ));
             }
         }
         if min_face > face_size {
             return Err(Error::invalid(
-                "--min-face",
-                min_face,
-                format!("must not exceed --size {face_size}"),
+                "--size",
+                face_size,
+                format!("must be at least --min-face ({min_face}); give a smaller --min-face for a smaller cube"),
             ));
         }
         let count = face_size.trailing_zeros() - min_face.trailing_zeros() + 1;
