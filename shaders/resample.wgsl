@@ -147,6 +147,19 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let col_hi = i32(floor((hi.x + phi0 + PI) / (2.0 * PI) * f32(w))) + 1;
     let r0 = clamp(i32(floor(acos(clamp(hi.y + z0, -1.0, 1.0)) / PI * f32(h))) - 1, 0, i32(h) - 1);
     let r1 = clamp(i32(floor(acos(clamp(lo.y + z0, -1.0, 1.0)) / PI * f32(h))) + 1, 0, i32(h) - 1);
+    // A footprint near a bright (sparse) texel is left to the CPU twin, which sums it
+    // with 16 chords per edge (backend::cpu::resample::REFINED_SEGMENTS); the range is
+    // one texel wider than the twin's own test, so f32 cannot miss one it refines.
+    for (var r = max(r0 - 1, 0); r <= min(r1 + 1, i32(h) - 1); r++) {
+        for (var c = col_of - 1; c <= col_hi + 1; c++) {
+            let idx = u32(r) * w + u32(((c % i32(w)) + i32(w)) % i32(w));
+            if ((sparse_bits[idx / 32u] & (1u << (idx % 32u))) != 0u) {
+                out_full[out_index] = vec4<f32>(0.0);
+                out_rest[out_index] = vec4<f32>(0.0);
+                return;
+            }
+        }
+    }
     var acc = vec3<f32>(0.0);
     var rest = vec3<f32>(0.0);
     var total = 0.0;

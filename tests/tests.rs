@@ -9,6 +9,7 @@ mod formats;
 mod golden;
 mod gpu;
 mod layers;
+mod level0;
 mod lut;
 mod probes;
 mod stress;

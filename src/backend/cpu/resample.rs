@@ -25,7 +25,8 @@ pub fn area_resample(probe: &Equirect, size: u32) -> Cubemap {
 const POLAR_Z: f64 = 0.995;
 
 /// The texel's footprint in (phi - phi0, z - z0), clipped against the probe's texel
-/// grid: calls `add(probe texel index, solid angle)` per overlapped texel. `None` (and
+/// grid: calls `add(probe texel index, solid angle)` per overlapped texel and returns the
+/// probe columns and rows it spans, `[c0, c1, r0, r1]` (columns unwrapped). `None` (and
 /// no call) where the polygon is not used.
 fn polygon_overlaps<const N: usize>(
     probe: &Equirect,
@@ -34,7 +35,7 @@ fn polygon_overlaps<const N: usize>(
     segments: u32,
     row_cos: &[f64],
     mut add: impl FnMut(usize, f64),
-) -> Option<()> {
+) -> Option<[i64; 4]> {
     let (w, h) = (probe.width, probe.height);
     let k = segments.clamp(1, 16) as usize;
     let mut pts = [(0.0f64, 0.0f64); 64];
@@ -106,7 +107,26 @@ fn polygon_overlaps<const N: usize>(
             }
         }
     }
-    Some(())
+    Some([c0, c1, r0, r1])
+}
+
+/// Chords per edge where a footprint reaches a bright texel: the chords' misplaced
+/// slivers (O(edge^3 / segments^2) of area) are weighted there by a radiance 10^4-10^5
+/// times the mean, so those few texels get 16 chords (256x less area error than 1).
+pub const REFINED_SEGMENTS: u32 = 16;
+
+/// Sub-cells per texel side where a polar texel reaches a bright texel (point lookups:
+/// the error at a bright boundary falls as 1 / sub-cells).
+pub const REFINED_SUB_CELLS: u32 = 64;
+
+/// Whether a probe texel flagged in `mask` lies within one texel of the span
+/// `[c0, c1, r0, r1]` (columns wrap around).
+fn bright_near(mask: &[bool], w: u32, h: u32, span: [i64; 4]) -> bool {
+    let [c0, c1, r0, r1] = span;
+    let (w, h) = (i64::from(w), i64::from(h));
+    (r0 - 1..=r1 + 1)
+        .filter(|r| (0..h).contains(r))
+        .any(|r| (c0 - 1..=c1 + 1).any(|c| mask[(r * w + c.rem_euclid(w)) as usize]))
 }
 
 /// [`area_resample`], and in the same pass (same overlaps, same lookups) the resample
@@ -159,9 +179,10 @@ fn resample_texels(
     rule: AreaRule,
     which: Option<&[u32]>,
 ) -> Vec<([f32; 3], [f32; 3])> {
-    let s = (rule.density.max(1) * probe.width)
+    let base_s = (rule.density.max(1) * probe.width)
         .div_ceil(4 * size)
         .clamp(2, 64);
+    let s = base_s;
     let cells = size * s;
     let n = f64::from(cells);
     // The sub-cells' exact solid angles are the same on all six faces, differences of the
@@ -204,20 +225,25 @@ fn resample_texels(
     let texel = |k: u32| {
         let face = CubeFace::from_index((k / (size * size)) as usize).unwrap_or(CubeFace::PosX);
         let (i, j) = (k % size, (k / size) % size);
-        let mut acc = [0.0f64; 3];
-        let mut rest = [0.0f64; 3];
-        let mut total = 0.0;
-        let mut add = |idx: usize, dw: f64| {
+        // Sums with and without the sparse set, and the total solid angle.
+        let mut sum = ([0.0f64; 3], [0.0f64; 3], 0.0f64);
+        let add = |sum: &mut ([f64; 3], [f64; 3], f64), idx: usize, dw: f64| {
             let t = probe.texels[idx];
             let keep = sparse.is_none_or(|m| !m[idx]);
             for c in 0..3 {
                 let v = f64::from(t[c]) * dw;
-                acc[c] += v;
+                sum.0[c] += v;
                 if keep {
-                    rest[c] += v;
+                    sum.1[c] += v;
                 }
             }
-            total += dw;
+            sum.2 += dw;
+        };
+        let finish = |sum: ([f64; 3], [f64; 3], f64)| {
+            (
+                sum.0.map(|v| (v / sum.2) as f32),
+                sum.1.map(|v| (v / sum.2) as f32),
+            )
         };
         let tc = |k: u32| 2.0 * f64::from(k) / f64::from(size) - 1.0;
         let corners = [
@@ -226,53 +252,83 @@ fn resample_texels(
             (tc(i + 1), tc(j + 1)),
             (tc(i), tc(j + 1)),
         ];
-        let done = match rule.segments {
+        let polygon = |segments: u32, sum: &mut ([f64; 3], [f64; 3], f64)| match segments {
             0 => None,
-            1 | 2 => {
-                polygon_overlaps::<16>(probe, corners, face, rule.segments, &row_cos, &mut add)
-            }
-            _ => polygon_overlaps::<80>(probe, corners, face, rule.segments, &row_cos, &mut add),
+            1 | 2 => polygon_overlaps::<16>(probe, corners, face, segments, &row_cos, |x, dw| {
+                add(sum, x, dw);
+            }),
+            _ => polygon_overlaps::<80>(probe, corners, face, segments, &row_cos, |x, dw| {
+                add(sum, x, dw);
+            }),
         };
-        if done.is_some() {
-            return (
-                acc.map(|v| (v / total) as f32),
-                rest.map(|v| (v / total) as f32),
-            );
-        }
-        // The texel's (s + 1)^2 nodes of F, fetched once.
-        let s1 = (s + 1) as usize;
-        let mut f = vec![0.0f64; s1 * s1];
-        for b in 0..=s {
-            for a in 0..=s {
-                f[b as usize * s1 + a as usize] = node(i * s + a, j * s + b);
+        if let Some(span) = polygon(rule.segments, &mut sum) {
+            // Near a bright texel the chords' error is weighted by its radiance: again
+            // with more chords (the decision is per texel, from the plan's sparse set).
+            if let Some(mask) = sparse {
+                if rule.segments < REFINED_SEGMENTS
+                    && bright_near(mask, probe.width, probe.height, span)
+                {
+                    sum = ([0.0; 3], [0.0; 3], 0.0);
+                    polygon(REFINED_SEGMENTS, &mut sum);
+                }
             }
+            return finish(sum);
         }
-        // Neighbouring sub-cells fall in the same or a neighbouring probe texel: each
-        // lookup starts from the last one, in serpentine order.
-        let mut guess = None;
-        for sj in 0..s {
-            for step in 0..s {
-                let si = if sj % 2 == 0 { step } else { s - 1 - step };
-                let (ci, cj) = (i * s + si, j * s + sj);
-                let (a, b) = (si as usize, sj as usize);
-                let dw = f[(b + 1) * s1 + a + 1] - f[(b + 1) * s1 + a] - f[b * s1 + a + 1]
-                    + f[b * s1 + a];
-                let d = face.direction(
-                    0.5 * (coord(ci) + coord(ci + 1)),
-                    0.5 * (coord(cj) + coord(cj + 1)),
-                );
-                let (x, y) = match guess {
-                    Some(g) => locator.locate(d, g),
-                    None => direction_to_equirect_texel(d.normalize(), probe.width, probe.height),
-                };
-                guess = Some((x, y));
-                add((y * probe.width + x) as usize, dw);
+        // Sub-cells (near a pole): s x s per texel, REFINED_SUB_CELLS where one reaches a
+        // bright texel.
+        let sub_cells = |s: u32, sum: &mut ([f64; 3], [f64; 3], f64)| -> bool {
+            let table = s == base_s;
+            let n_s = f64::from(size * s);
+            let coord_s = |k: u32| 2.0 * f64::from(k) / n_s - 1.0;
+            let node_s = |k: u32, l: u32| {
+                if table {
+                    node(k, l)
+                } else {
+                    face_area_integral(coord_s(k), coord_s(l))
+                }
+            };
+            // The texel's (s + 1)^2 nodes of F, fetched once.
+            let s1 = (s + 1) as usize;
+            let mut f = vec![0.0f64; s1 * s1];
+            for b in 0..=s {
+                for a in 0..=s {
+                    f[b as usize * s1 + a as usize] = node_s(i * s + a, j * s + b);
+                }
             }
+            // Neighbouring sub-cells fall in the same or a neighbouring probe texel: each
+            // lookup starts from the last one, in serpentine order.
+            let mut guess = None;
+            let mut bright = false;
+            for sj in 0..s {
+                for step in 0..s {
+                    let si = if sj % 2 == 0 { step } else { s - 1 - step };
+                    let (ci, cj) = (i * s + si, j * s + sj);
+                    let (a, b) = (si as usize, sj as usize);
+                    let dw = f[(b + 1) * s1 + a + 1] - f[(b + 1) * s1 + a] - f[b * s1 + a + 1]
+                        + f[b * s1 + a];
+                    let d = face.direction(
+                        0.5 * (coord_s(ci) + coord_s(ci + 1)),
+                        0.5 * (coord_s(cj) + coord_s(cj + 1)),
+                    );
+                    let (x, y) = match guess {
+                        Some(g) => locator.locate(d, g),
+                        None => {
+                            direction_to_equirect_texel(d.normalize(), probe.width, probe.height)
+                        }
+                    };
+                    guess = Some((x, y));
+                    let idx = (y * probe.width + x) as usize;
+                    bright |= sparse.is_some_and(|m| m[idx]);
+                    add(sum, idx, dw);
+                }
+            }
+            bright
+        };
+        if sub_cells(base_s, &mut sum) && base_s < REFINED_SUB_CELLS {
+            sum = ([0.0; 3], [0.0; 3], 0.0);
+            sub_cells(REFINED_SUB_CELLS, &mut sum);
         }
-        (
-            acc.map(|v| (v / total) as f32),
-            rest.map(|v| (v / total) as f32),
-        )
+        finish(sum)
     };
     match which {
         None => (0..6 * size * size).into_par_iter().map(texel).collect(),

@@ -38,7 +38,7 @@ pub struct GpuResample {
     pub level0: Cubemap,
     /// The source (without the sparse set), the polar texels unfinished.
     pub source: Cubemap,
-    /// The texels within ~5.7 deg of a pole.
+    /// The texels within ~5.7 deg of a pole or near a bright (sparse) texel.
     pub polar: Vec<u32>,
 }
 
@@ -141,7 +141,8 @@ pub fn area_resample_masked(
         size,
         texels: rest_v.iter().map(|v| [v[0], v[1], v[2]]).collect(),
     };
-    // The kernel marks a texel it left (a polar one) with w = 0.
+    // The kernel marks a texel it left (a polar one, or one near a bright texel) with
+    // w = 0.
     let polar: Vec<u32> = (0..full_v.len() as u32)
         .filter(|&k| full_v[k as usize][3] == 0.0)
         .collect();
