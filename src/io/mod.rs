@@ -6,6 +6,7 @@ pub mod atomic;
 pub mod exr;
 pub mod hdr;
 pub mod ktx2;
+pub mod limits;
 pub mod output_set;
 pub mod png;
 
