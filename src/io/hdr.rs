@@ -6,6 +6,7 @@
 //! image-rs), not Radiance's (c + 0.5) * 2^(e - 136); e = 0 is black. This reproduces
 //! OpenImageIO's pixels bit for bit.
 
+use super::limits::{self, printable, QUOTE_CHARS};
 use crate::texture::Equirect;
 use crate::{Error, Result};
 use std::path::Path;
@@ -14,58 +15,73 @@ const FORMAT: &str = "Radiance HDR";
 
 /// Decodes a Radiance file already read into memory; `path` names it in errors.
 ///
+/// Nothing is allocated from the header's size until the file has shown it holds that
+/// many texels: the size must be within [`limits::check_size`], the bytes after the
+/// header must be able to hold its scanlines ([`limits::radiance_min_scanline_bytes`]),
+/// and every scanline is parsed once without being kept before a second pass decodes
+/// them into the output, so a truncated or corrupt file fails having held only itself.
+///
 /// # Errors
-/// [`Error::Decode`] for a bad header, an unsupported orientation, a truncated or
-/// corrupt scanline.
+/// [`Error::Decode`] for a bad header, an unsupported orientation, a size over the
+/// limits or more than the file can hold, a truncated or corrupt scanline (named by
+/// its index, 0 being the first in the file, and byte offset).
 pub fn decode(path: &Path, bytes: &[u8]) -> Result<Equirect> {
     let err = |reason: String| Error::Decode {
         path: path.to_path_buf(),
         format: FORMAT,
         reason,
     };
-    let mut pos = 0usize;
-    let line = |pos: &mut usize| -> Option<String> {
-        let start = *pos;
-        let end = bytes[start..].iter().position(|&b| b == b'\n')? + start;
-        *pos = end + 1;
-        Some(String::from_utf8_lossy(&bytes[start..end]).into_owned())
-    };
-    let first = line(&mut pos).ok_or_else(|| err("missing header".into()))?;
-    if !first.starts_with("#?") {
-        return Err(err("missing #? magic".into()));
+    let (width, height, data) = parse_header(bytes).map_err(err)?;
+    let (w, h) = (width as usize, height as usize);
+    let have = (bytes.len() - data) as u64;
+    let need = u64::from(height) * limits::radiance_min_scanline_bytes(u64::from(width));
+    if need > have {
+        return Err(err(format!(
+            "declares {width} x {height} texels, at least {need} bytes even run-length coded; \
+             the file is {} bytes",
+            bytes.len()
+        )));
     }
-    loop {
-        let l = line(&mut pos).ok_or_else(|| err("header never ends".into()))?;
-        if l.is_empty() {
-            break;
-        }
-        if let Some(fmt) = l.strip_prefix("FORMAT=") {
-            if fmt.trim() != "32-bit_rle_rgbe" {
-                return Err(err(format!(
-                    "pixel format {} is not supported (32-bit_rle_rgbe expected)",
-                    fmt.trim()
-                )));
+    // Pass 1: every scanline parses (nothing kept but one row).
+    let mut scan = vec![[0u8; 4]; w];
+    let mut pos = data;
+    // The first scanline read flat where run-length coding was possible and too few
+    // bytes were left for the rest to be flat: where a damaged marker desynchronises.
+    let mut suspect: Option<(u32, usize)> = None;
+    for y in 0..height {
+        match read_scanline(bytes, pos, &mut scan) {
+            Ok((next, flat)) => {
+                let flat_need = 4 * w as u64 * u64::from(height - y);
+                let rle_possible = (8..0x8000).contains(&w);
+                if flat
+                    && rle_possible
+                    && suspect.is_none()
+                    && ((bytes.len() - pos) as u64) < flat_need
+                {
+                    suspect = Some((y, pos));
+                }
+                pos = next;
+            }
+            Err((at, why)) => {
+                return Err(err(match suspect {
+                    Some((y0, p0)) => format!(
+                        "scanline {y0} (byte {p0}): no run-length marker (02 02 {:02x} {:02x}) \
+                         and too few bytes left for flat scanlines",
+                        w >> 8,
+                        w & 0xff
+                    ),
+                    None => format!("scanline {y} (byte {at}): {why}"),
+                }))
             }
         }
     }
-    let res = line(&mut pos).ok_or_else(|| err("missing resolution line".into()))?;
-    let parts: Vec<&str> = res.split_whitespace().collect();
-    let (height, width) = match parts.as_slice() {
-        ["-Y", h, "+X", w] => (parse_dim(h), parse_dim(w)),
-        _ => {
-            return Err(err(format!(
-                "resolution line {res:?} is not supported (only \"-Y H +X W\")"
-            )))
-        }
-    };
-    let (Some(width), Some(height)) = (width, height) else {
-        return Err(err(format!("bad resolution line {res:?}")));
-    };
-    let mut texels = Vec::with_capacity(width as usize * height as usize);
-    let mut scan = vec![[0u8; 4]; width as usize];
+    // Pass 2: the same scanlines, kept.
+    let mut texels = Vec::with_capacity(w * h);
+    let mut pos = data;
     for y in 0..height {
-        pos =
-            read_scanline(bytes, pos, &mut scan).map_err(|r| err(format!("scanline {y}: {r}")))?;
+        let (next, _) = read_scanline(bytes, pos, &mut scan)
+            .map_err(|(at, why)| err(format!("scanline {y} (byte {at}): {why}")))?;
+        pos = next;
         texels.extend(scan.iter().map(|&p| rgbe_to_f32(p)));
     }
     Ok(Equirect {
@@ -76,8 +92,65 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Equirect> {
     })
 }
 
-fn parse_dim(s: &str) -> Option<u32> {
-    s.parse::<u32>().ok().filter(|&v| v > 0 && v <= 1 << 16)
+/// The header: magic, variables (only FORMAT is checked), a blank line, and the
+/// resolution line `-Y H +X W`. Returns width, height and the offset of scanline 0.
+fn parse_header(bytes: &[u8]) -> std::result::Result<(u32, u32, usize), String> {
+    let mut pos = 0usize;
+    let line = |pos: &mut usize| -> Option<(usize, &[u8])> {
+        let start = *pos;
+        let n = bytes.get(start..)?.iter().position(|&b| b == b'\n')?;
+        *pos = start + n + 1;
+        Some((start, &bytes[start..start + n]))
+    };
+    let (_, first) = line(&mut pos).ok_or("missing header (no line ends)")?;
+    if !first.starts_with(b"#?") {
+        return Err("missing #? magic".into());
+    }
+    loop {
+        let (at, l) = line(&mut pos)
+            .ok_or_else(|| format!("header never ends (no blank line in {} bytes)", bytes.len()))?;
+        if l.is_empty() {
+            break;
+        }
+        if let Some(fmt) = l.strip_prefix(b"FORMAT=") {
+            let fmt = fmt.trim_ascii();
+            if fmt != b"32-bit_rle_rgbe" {
+                return Err(format!(
+                    "pixel format \"{}\" (byte {at}) is not supported (32-bit_rle_rgbe expected)",
+                    printable(fmt, QUOTE_CHARS)
+                ));
+            }
+        }
+    }
+    let (at, res) =
+        line(&mut pos).ok_or_else(|| format!("missing resolution line (byte {pos})"))?;
+    let parts: Vec<&[u8]> = res
+        .split(u8::is_ascii_whitespace)
+        .filter(|p| !p.is_empty())
+        .take(5)
+        .collect();
+    let quoted = || printable(res, QUOTE_CHARS);
+    let (height, width) = match parts.as_slice() {
+        [b"-Y", h, b"+X", w] => (parse_dim(h), parse_dim(w)),
+        _ => {
+            return Err(format!(
+                "resolution line \"{}\" (byte {at}) is not supported (only \"-Y H +X W\")",
+                quoted()
+            ))
+        }
+    };
+    let (Some(width), Some(height)) = (width, height) else {
+        return Err(format!("bad resolution line \"{}\" (byte {at})", quoted()));
+    };
+    limits::check_size(width, height)?;
+    // Within the limits, so both fit in u32.
+    let narrow =
+        |v: u64| u32::try_from(v).map_err(|_| format!("bad resolution line \"{}\"", quoted()));
+    Ok((narrow(width)?, narrow(height)?, pos))
+}
+
+fn parse_dim(s: &[u8]) -> Option<u64> {
+    std::str::from_utf8(s).ok()?.parse::<u64>().ok()
 }
 
 /// Decodes one RGBE texel with Ward's convention (see the module docs).
@@ -100,17 +173,19 @@ pub fn rgbe_to_f32(p: [u8; 4]) -> [f32; 3] {
     ]
 }
 
+/// Decodes the scanline at `pos` into `scan`: the next scanline's offset and whether
+/// this one was flat, or the byte offset of the damage and what it is.
 fn read_scanline(
     bytes: &[u8],
     mut pos: usize,
     scan: &mut [[u8; 4]],
-) -> std::result::Result<usize, String> {
+) -> std::result::Result<(usize, bool), (usize, String)> {
     let w = scan.len();
     let get = |p: usize| {
         bytes
             .get(p)
             .copied()
-            .ok_or_else(|| "file is truncated".to_string())
+            .ok_or_else(|| (p, "file is truncated".to_string()))
     };
     let (b0, b1, b2, b3) = (get(pos)?, get(pos + 1)?, get(pos + 2)?, get(pos + 3)?);
     let new_rle = (8..0x8000).contains(&w) && b0 == 2 && b1 == 2 && b2 & 0x80 == 0;
@@ -119,21 +194,22 @@ fn read_scanline(
         for t in scan.iter_mut() {
             let p = [get(pos)?, get(pos + 1)?, get(pos + 2)?, get(pos + 3)?];
             if p[0] == 1 && p[1] == 1 && p[2] == 1 {
-                return Err("old-style RLE is not supported".into());
+                return Err((pos, "old-style RLE is not supported".into()));
             }
             *t = p;
             pos += 4;
         }
-        return Ok(pos);
+        return Ok((pos, true));
     }
     let len = (usize::from(b2) << 8) | usize::from(b3);
     if len != w {
-        return Err(format!("RLE scanline width {len} != image width {w}"));
+        return Err((pos, format!("RLE scanline width {len} != image width {w}")));
     }
     pos += 4;
     for c in 0..4 {
         let mut x = 0;
         while x < w {
+            let at = pos;
             let n = usize::from(get(pos)?);
             pos += 1;
             if n > 128 {
@@ -141,7 +217,7 @@ fn read_scanline(
                 let v = get(pos)?;
                 pos += 1;
                 if x + run > w {
-                    return Err("RLE run overflows the scanline".into());
+                    return Err((at, "RLE run overflows the scanline".into()));
                 }
                 for t in &mut scan[x..x + run] {
                     t[c] = v;
@@ -149,7 +225,7 @@ fn read_scanline(
                 x += run;
             } else {
                 if n == 0 || x + n > w {
-                    return Err("bad RLE literal count".into());
+                    return Err((at, format!("bad RLE literal count {n}")));
                 }
                 for t in &mut scan[x..x + n] {
                     t[c] = get(pos)?;
@@ -159,7 +235,7 @@ fn read_scanline(
             }
         }
     }
-    Ok(pos)
+    Ok((pos, false))
 }
 
 /// Reads a Radiance file.
