@@ -2,25 +2,65 @@
 //! crate; the first layer with R, G and B channels, its largest resolution level) and
 //! the LUT writer (f32 R, G channels with the metadata as string attributes).
 
+use super::limits::{self, EXR_REASON_CHARS};
 use crate::texture::Equirect;
 use crate::Result;
+use std::collections::BTreeMap;
+use std::io::Cursor;
 use std::path::Path;
 
 const FORMAT: &str = "OpenEXR";
 
-/// Decodes the first RGB(A) layer of an EXR file's bytes at full resolution; `path`
-/// names it in errors.
+/// Decodes an EXR file already read into memory; `path` names it in errors.
+///
+/// Before anything is allocated from the header's sizes, the layer to be read (the
+/// first with R, G and B channels) must be within [`limits::check_size`], its pixel
+/// data must fit the file ([`limits::exr_max_expansion`]) and its blocks
+/// [`limits::MAX_EXR_BLOCK_BYTES`]; then every chunk of it is read (compressed, not
+/// decoded), so a truncated file fails before any pixel is stored. The pixels are kept
+/// in rows allocated as blocks decode.
 ///
 /// # Errors
-/// [`Error::Decode`](crate::Error::Decode) naming the file if it is not a readable EXR
-/// or has no R, G, B channels.
+/// [`Error::Decode`](crate::Error::Decode) naming the file, what broke (the header, the
+/// offset table, a chunk by its index, the pixel data) and the `exr` crate's reason.
 pub fn decode(path: &Path, bytes: &[u8]) -> Result<Equirect> {
+    use exr::block::reader::ChunksReader;
     use exr::prelude::*;
     let err = |reason: String| crate::Error::Decode {
         path: path.to_path_buf(),
         format: FORMAT,
         reason,
     };
+    let exr_err = |place: &str, e: exr::error::Error| {
+        let why = match e {
+            // What `exr` makes of an unexpected end of file.
+            exr::error::Error::Invalid(ref m) if m == "reference to missing bytes" => {
+                format!("file is truncated ({} bytes)", bytes.len())
+            }
+            e => limits::printable_str(&e.to_string(), EXR_REASON_CHARS),
+        };
+        err(format!("{place}: {why}"))
+    };
+    let chunks = exr::block::read(Cursor::new(bytes), false).map_err(|e| exr_err("header", e))?;
+    // The layer `first_valid_layer` picks below; without one it reports the error.
+    let mut chunk_count = None;
+    if let Some(layer) = chunks.headers().iter().position(has_rgb) {
+        check_layer(&chunks.headers()[layer], bytes.len() as u64).map_err(err)?;
+        let reader = exr::block::read(Cursor::new(bytes), false)
+            .map_err(|e| exr_err("header", e))?
+            .filter_chunks(false, |_, tile, block| {
+                block.layer == layer && tile.is_largest_resolution_level()
+            })
+            .map_err(|e| exr_err("offset table", e))?;
+        let n = reader.expected_chunk_count();
+        chunk_count = Some(n);
+        // Numbered in file order, as the decode below reads them.
+        for (k, chunk) in reader.enumerate() {
+            chunk.map_err(|e| exr_err(&format!("chunk {k} of {n}"), e))?;
+        }
+    }
+    // Chunks read so far by the decode: the one failing is the last one read.
+    let chunks_read = std::cell::Cell::new(0usize);
     let image = read()
         .no_deep_data()
         .largest_resolution_level()
@@ -28,22 +68,26 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Equirect> {
             |size, channels| {
                 let has_alpha = channels.3.is_some();
                 (
-                    size.width(),
-                    vec![[0.0f32; 3]; size.area()],
+                    Rows::new(size.width(), size.height()),
                     if has_alpha { 4u8 } else { 3u8 },
                 )
             },
-            |(w, texels, _), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
-                texels[pos.y() * *w + pos.x()] = [r, g, b];
+            |(rows, _), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
+                rows.set(pos.x(), pos.y(), [r, g, b]);
             },
         )
         .first_valid_layer()
         .all_attributes()
         .non_parallel()
-        .from_buffered(std::io::Cursor::new(bytes))
-        .map_err(|e| err(e.to_string()))?;
+        .on_progress(|_| chunks_read.set(chunks_read.get() + 1))
+        .from_chunks(chunks)
+        .map_err(|e| match (chunks_read.get(), chunk_count) {
+            (0, _) => exr_err("pixel data", e),
+            (k, Some(n)) => exr_err(&format!("chunk {} of {n}", k - 1), e),
+            (k, None) => exr_err(&format!("chunk {}", k - 1), e),
+        })?;
     let size = image.layer_data.size;
-    let (_, texels, channels) = image.layer_data.channel_data.pixels;
+    let (rows, channels) = image.layer_data.channel_data.pixels;
     let (width, height) = (u32::try_from(size.width()), u32::try_from(size.height()));
     let (Ok(width), Ok(height)) = (width, height) else {
         return Err(err("image too large".into()));
@@ -52,8 +96,140 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Equirect> {
         width,
         height,
         source_channels: channels,
-        texels,
+        texels: rows.finish(),
     })
+}
+
+/// Whether `exr`'s `rgba_channels` reader can read this header: flat, with channels
+/// named exactly R, G and B.
+fn has_rgb(header: &exr::meta::header::Header) -> bool {
+    let names = &header.channels.list;
+    !header.deep
+        && ["R", "G", "B"]
+            .iter()
+            .all(|n| names.iter().any(|c| c.name == **n))
+}
+
+/// The limits (module [`limits`]) for the layer about to be read, from its header alone.
+fn check_layer(
+    header: &exr::meta::header::Header,
+    file_len: u64,
+) -> std::result::Result<(), String> {
+    use exr::meta::BlockDescription;
+    let (w, h) = (
+        header.layer_size.width() as u64,
+        header.layer_size.height() as u64,
+    );
+    limits::check_size(w, h).map_err(|r| format!("data window {r}"))?;
+    // Within the size limits: no product below overflows u64.
+    let channels = &header.channels.list;
+    let bytes_per_texel: u64 = channels
+        .iter()
+        .map(|c| c.sample_type.bytes_per_sample() as u64)
+        .sum();
+    // Full resolution only (the level read), subsampled channels at their own size.
+    let raw: u64 = channels
+        .iter()
+        .map(|c| {
+            let (sx, sy) = (c.sampling.x().max(1) as u64, c.sampling.y().max(1) as u64);
+            (w / sx) * (h / sy) * c.sample_type.bytes_per_sample() as u64
+        })
+        .sum();
+    let expansion = limits::exr_max_expansion(header.compression);
+    let holds = file_len.saturating_mul(expansion);
+    if raw > holds {
+        return Err(format!(
+            "data window declares {w} x {h} texels ({raw} bytes); {file_len} bytes of {} \
+             hold at most {holds} ({expansion}:1)",
+            header
+                .compression
+                .to_string()
+                .trim_end_matches(" compression")
+        ));
+    }
+    let (bw, bh) = match header.blocks {
+        BlockDescription::ScanLines => (w, header.compression.scan_lines_per_block() as u64),
+        BlockDescription::Tiles(t) => (t.tile_size.width() as u64, t.tile_size.height() as u64),
+    };
+    let block = bw.min(w) * bh.min(h) * bytes_per_texel;
+    if block > limits::MAX_EXR_BLOCK_BYTES {
+        return Err(format!(
+            "blocks of {} x {} texels ({block} bytes) exceed the limit of {} bytes",
+            bw.min(w),
+            bh.min(h),
+            limits::MAX_EXR_BLOCK_BYTES
+        ));
+    }
+    Ok(())
+}
+
+/// Decoded texels, allocated a row at a time as blocks arrive: rows 0..n contiguous in
+/// `dense` (already the output's layout) and rows that arrive ahead of them (decreasing
+/// or random line order) apart until the rows before them are in. So memory follows
+/// the pixel data present, not the header's size, and an in-order file is never copied.
+struct Rows {
+    width: usize,
+    height: usize,
+    /// Rows `0..done`, row-major.
+    dense: Vec<[f32; 3]>,
+    done: usize,
+    ahead: BTreeMap<usize, Vec<[f32; 3]>>,
+}
+
+impl Rows {
+    fn new(width: usize, height: usize) -> Self {
+        Rows {
+            width,
+            height,
+            dense: Vec::new(),
+            done: 0,
+            ahead: BTreeMap::new(),
+        }
+    }
+
+    fn set(&mut self, x: usize, y: usize, v: [f32; 3]) {
+        if y >= self.done {
+            if y == self.done {
+                self.push_row(None);
+            } else {
+                let w = self.width;
+                self.ahead.entry(y).or_insert_with(|| vec![[0.0; 3]; w])[x] = v;
+                return;
+            }
+        }
+        self.dense[y * self.width + x] = v;
+    }
+
+    /// Appends row `done` (`row`, or zeros) and every row after it already decoded.
+    fn push_row(&mut self, row: Option<Vec<[f32; 3]>>) {
+        let (w, total) = (self.width, self.width * self.height);
+        let mut row = row;
+        loop {
+            let len = self.dense.len();
+            if self.dense.capacity() < len + w {
+                // Doubling, but never past the image's size: the final vector is exact.
+                self.dense.reserve_exact(len.max(w).min(total - len));
+            }
+            match row.take() {
+                Some(r) => self.dense.extend_from_slice(&r),
+                None => self.dense.resize(len + w, [0.0; 3]),
+            }
+            self.done += 1;
+            match self.ahead.remove(&self.done) {
+                Some(r) => row = Some(r),
+                None => break,
+            }
+        }
+    }
+
+    /// The texels, row 0 first; rows no block covered are zero.
+    fn finish(mut self) -> Vec<[f32; 3]> {
+        while self.done < self.height {
+            let row = self.ahead.remove(&self.done);
+            self.push_row(row);
+        }
+        self.dense
+    }
 }
 
 /// Encodes a two-channel f32 image (row 0 first) as EXR with string attributes.
