@@ -4,6 +4,7 @@ mod util;
 
 mod bake;
 mod cli;
+mod corpus;
 mod faults;
 mod formats;
 mod golden;
