@@ -9,6 +9,7 @@
 //! The numeric contract of every output is `docs/conventions.md`.
 
 #![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 pub mod backend;
 pub mod bake;

@@ -1,6 +1,8 @@
 //! The `iblbake` binary: parse, validate, act; map errors to exit codes (0 success or
 //! broken pipe, 2 error), printing the error chain on one line.
 
+#![forbid(unsafe_code)]
+
 mod args;
 
 use anyhow::{Context, Result};
