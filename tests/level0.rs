@@ -17,7 +17,7 @@ use iblbake::math::quadrature::GaussLegendre;
 use iblbake::plan::fast::{FastPlan, Preset};
 use iblbake::plan::source::split_sun;
 use iblbake::plan::specular::{RoughnessMapping, SpecularPlan};
-use iblbake::texture::Equirect;
+use iblbake::texture::{Cubemap, Equirect};
 use std::f64::consts::PI;
 
 /// The inward edge normals of cube texel (i, j) of a face of size n.
@@ -139,6 +139,24 @@ fn sparse_mask(probe: &Equirect, face_size: u32) -> Vec<bool> {
     split_sun(probe, &FastPlan::new(&plan, Preset::Default)).0
 }
 
+/// Level 0 of `probe` at face `n` by the default preset's rule, with the plan's sparse
+/// set (refined near it) and without one (not refined): the test sees the difference.
+fn level0_both(probe: &Equirect, n: u32) -> (Cubemap, Cubemap) {
+    let mask = sparse_mask(probe, n);
+    let rule = FastPlan::new(
+        &SpecularPlan::new(n, 8, RoughnessMapping::Linear).unwrap(),
+        Preset::Default,
+    )
+    .area;
+    let (got, _) = Backend::Cpu
+        .area_resample_masked(probe, n, Some(&mask), rule)
+        .unwrap();
+    let (coarse, _) = Backend::Cpu
+        .area_resample_masked(probe, n, None, rule)
+        .unwrap();
+    (got, coarse)
+}
+
 #[test]
 fn level0_of_a_one_texel_sun_matches_the_exact_integral() {
     let (w, h, n) = (256u32, 128u32, 64u32);
@@ -165,18 +183,7 @@ fn level0_of_a_one_texel_sun_matches_the_exact_integral() {
     );
     let d = equirect_texel_direction(sun.0, sun.1, w, h);
     let (face, ci, cj) = iblbake::math::direction::direction_to_cube_texel(d, n);
-    let rule = FastPlan::new(
-        &SpecularPlan::new(n, 8, RoughnessMapping::Linear).unwrap(),
-        Preset::Default,
-    )
-    .area;
-    let (got, _) = Backend::Cpu
-        .area_resample_masked(&probe, n, Some(&mask), rule)
-        .unwrap();
-    // Without the sparse set the same rule is not refined: the test sees the difference.
-    let (coarse, _) = Backend::Cpu
-        .area_resample_masked(&probe, n, None, rule)
-        .unwrap();
+    let (got, coarse) = level0_both(&probe, n);
     let (mut worst, mut worst_coarse, mut lit) = (0.0f64, 0.0f64, 0);
     for dj in -2i64..=2 {
         for di in -2i64..=2 {
@@ -201,8 +208,7 @@ fn level0_of_a_one_texel_sun_matches_the_exact_integral() {
         }
     }
     println!(
-        "one-texel sun, {lit} lit texels: worst error {worst:.2e} refined, {worst_coarse:.2e} with {} chord(s)",
-        rule.segments
+        "one-texel sun, {lit} lit texels: worst error {worst:.2e} refined, {worst_coarse:.2e} unrefined"
     );
     assert!(lit >= 1);
     assert!(worst <= 1e-4, "refined level 0: {worst:e}");
@@ -245,18 +251,7 @@ fn bright_disc(sun: DVec3) {
             })
             .collect(),
     };
-    let mask = sparse_mask(&probe, n);
-    let rule = FastPlan::new(
-        &SpecularPlan::new(n, 8, RoughnessMapping::Linear).unwrap(),
-        Preset::Default,
-    )
-    .area;
-    let (got, _) = Backend::Cpu
-        .area_resample_masked(&probe, n, Some(&mask), rule)
-        .unwrap();
-    let (coarse, _) = Backend::Cpu
-        .area_resample_masked(&probe, n, None, rule)
-        .unwrap();
+    let (got, coarse) = level0_both(&probe, n);
     let (face, ci, cj) = iblbake::math::direction::direction_to_cube_texel(sun, n);
     let (mut se, mut se_coarse, mut sw, mut count) = (0.0f64, 0.0f64, 0.0f64, 0);
     for dj in -4i64..=4 {
@@ -288,17 +283,7 @@ fn level0_of_the_shipped_probes_is_exact_near_their_bright_texels() {
         let mut probe = iblbake::io::read_probe(&crate::util::testdata(name)).unwrap();
         iblbake::bake::probe::prepare(&mut probe, std::path::Path::new(name), false).unwrap();
         let mask = sparse_mask(&probe, n);
-        let rule = FastPlan::new(
-            &SpecularPlan::new(n, 16, RoughnessMapping::Linear).unwrap(),
-            Preset::Default,
-        )
-        .area;
-        let (got, _) = Backend::Cpu
-            .area_resample_masked(&probe, n, Some(&mask), rule)
-            .unwrap();
-        let (coarse, _) = Backend::Cpu
-            .area_resample_masked(&probe, n, None, rule)
-            .unwrap();
+        let (got, coarse) = level0_both(&probe, n);
         let mut stratum = std::collections::BTreeSet::new();
         for (k, _) in mask.iter().enumerate().filter(|(_, &b)| b) {
             let (x, y) = (k as u32 % probe.width, k as u32 / probe.width);

@@ -44,7 +44,7 @@ pub fn csv(report: &BenchReport) -> String {
         let _ = write!(s, ",mip{m}_rel_rmse,mip{m}_p99");
     }
     s.push_str(
-        ",irradiance_rel_rmse,irradiance_p99,sh9_rel,worst_specular_rel_rmse,all_totals_s\n",
+        ",irradiance_rel_rmse,irradiance_p99,sh9_rel,worst_specular_rel_rmse,worst_bright_rel_rmse,mip0_bright_rel_rmse,all_totals_s\n",
     );
     let f = |v: Option<f64>| {
         v.filter(|v| v.is_finite())
@@ -87,11 +87,13 @@ pub fn csv(report: &BenchReport) -> String {
         }
         let _ = writeln!(
             s,
-            ",{},{},{},{},{}",
+            ",{},{},{},{},{},{},{}",
             f(e.map(|e| e.irradiance.rel_rmse)),
             f(e.map(|e| e.irradiance.p99_rel)),
             f(e.map(|e| e.sh9_rel)),
             f(e.map(Errors::worst_specular)),
+            f(e.map(Errors::worst_bright)),
+            f(e.and_then(|e| e.bright.first().copied().flatten().map(|b| b.rel_rmse))),
             r.totals
                 .iter()
                 .map(|t| format!("{t:.4}"))
@@ -132,7 +134,12 @@ pub fn target_points(report: &BenchReport) -> (Vec<FrontPoint>, Vec<usize>) {
         let time = rows.iter().map(|r| r.total).sum::<f64>() / rows.len() as f64;
         let error = rows
             .iter()
-            .filter_map(|r| r.errors.as_ref().map(Errors::worst_specular))
+            // The worst texels count: the grid's error or the bright stratum's.
+            .filter_map(|r| {
+                r.errors
+                    .as_ref()
+                    .map(|e| e.worst_specular().max(e.worst_bright()))
+            })
             .fold(0.0, f64::max);
         if !pts.iter().any(|q| q.point.name == p.name) {
             pts.push(FrontPoint {
@@ -176,7 +183,7 @@ pub fn summary(cfg: &BenchConfig, report: &BenchReport) -> String {
     let _ = writeln!(s, "- command: `{}`", cfg.command);
     let _ = writeln!(
         s,
-        "- each point: 1 warm-up + {} timed runs of the whole bake as `iblbake bake` runs it (decode, 256 specular cube with 5 mips, 32 irradiance, SH9, the two 128x128 LUTs from the cache, glTF/X3D manifests, every file written); medians. Errors: rel-RMSE and p99 against the brute-force reference at a {g}x{g} texel grid per face of every mip (level 0 against the area resample with 16 chords per texel edge).",
+        "- each point: 1 warm-up + {} timed runs of the whole bake as `iblbake bake` runs it (decode, 256 specular cube with 5 mips, 32 irradiance, SH9, the two 128x128 LUTs from the cache, glTF/X3D manifests, every file written); medians. Errors: rel-RMSE and p99 against the brute-force reference at a {g}x{g} texel grid per face of every mip (level 0 against the area resample with 16 chords per texel edge), and separately on each mip's bright stratum: every texel whose lobe (3 lobe radii; two texels for level 0) reaches a texel above the sparse threshold, at most 1500 per mip, where a regular grid rarely lands.",
         cfg.runs,
         g = sweep::GRID
     );
@@ -213,10 +220,10 @@ pub fn summary(cfg: &BenchConfig, report: &BenchReport) -> String {
         );
     }
     let _ = writeln!(s, "\n## Presets, every probe\n");
-    let _ = writeln!(s, "| case | preset | total | decode | level0+pyramid | mip1 | mip2 | mip3 | mip4 | irradiance | sh9 | luts | write | specular rel-RMSE per mip (0..4) | worst p99 | irradiance rel-RMSE | SH9 |");
+    let _ = writeln!(s, "| case | preset | total | decode | level0+pyramid | mip1 | mip2 | mip3 | mip4 | irradiance | sh9 | luts | write | specular rel-RMSE per mip (0..4) | bright stratum per mip (0..4) | worst p99 | irradiance rel-RMSE | SH9 |");
     let _ = writeln!(
         s,
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for r in report.rows.iter().filter(|r| {
         r.point.preset.is_some() && r.case.role == CaseRole::Sweep && r.backend == "cpu"
@@ -225,7 +232,7 @@ pub fn summary(cfg: &BenchConfig, report: &BenchReport) -> String {
         let st = |k: &str| stage_cell(r, k);
         let _ = writeln!(
             s,
-            "| {} | {} | {:.3} s | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {:.3} s | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r.case.name,
             r.point.name,
             r.total,
@@ -243,6 +250,13 @@ pub fn summary(cfg: &BenchConfig, report: &BenchReport) -> String {
                 .specular
                 .iter()
                 .map(|m| format!("{:.3}", 100.0 * m.rel_rmse))
+                .collect::<Vec<_>>()
+                .join(" / ")
+                + " %"),
+            e.map_or("-".into(), |e| e
+                .bright
+                .iter()
+                .map(|m| m.map_or("-".into(), |m| format!("{:.3}", 100.0 * m.rel_rmse)))
                 .collect::<Vec<_>>()
                 .join(" / ")
                 + " %"),

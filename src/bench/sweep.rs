@@ -18,7 +18,7 @@ use crate::texture::Equirect;
 pub const GRID: u32 = 24;
 
 /// Bump when the reference's definition changes (invalidates cached references).
-pub const REFERENCE_VERSION: u32 = 2;
+pub const REFERENCE_VERSION: u32 = 3;
 
 /// One point of the sweep.
 #[derive(Clone, Debug, PartialEq)]
@@ -116,11 +116,68 @@ pub fn sample_texels(size: u32) -> Vec<(CubeFace, u32, u32)> {
         .collect()
 }
 
-/// The reference values of a probe for a plan, at [`sample_texels`].
+/// Most texels of a mip's bright stratum (every k-th beyond, in index order).
+pub const BRIGHT_MAX: usize = 1500;
+
+/// The bright stratum of a mip of face `size` whose lobe reaches `radius` radians: every
+/// texel within `radius` (at least two texels) of a probe texel brighter than the sparse
+/// threshold, where a regular grid rarely lands and all of a sun's error is; at most
+/// [`BRIGHT_MAX`] of them.
+#[must_use]
+pub fn bright_texels(bright: &[glam::DVec3], size: u32, radius: f64) -> Vec<(CubeFace, u32, u32)> {
+    if bright.is_empty() {
+        return Vec::new();
+    }
+    let texel = std::f64::consts::FRAC_PI_2 / f64::from(size);
+    let cos_r = radius.max(2.0 * texel).min(std::f64::consts::PI).cos();
+    let all: Vec<(CubeFace, u32, u32)> = CubeFace::ALL
+        .iter()
+        .flat_map(|&f| (0..size).flat_map(move |j| (0..size).map(move |i| (f, i, j))))
+        .filter(|&(f, i, j)| {
+            let d = cube_texel_direction(f, i, j, size);
+            bright.iter().any(|b| b.dot(d) >= cos_r)
+        })
+        .collect();
+    let step = all.len().div_ceil(BRIGHT_MAX).max(1);
+    all.into_iter().step_by(step).collect()
+}
+
+/// Directions of the probe's bright texels (the default preset's sparse set).
+#[must_use]
+pub fn bright_directions(probe: &Equirect, plan: &SpecularPlan) -> Vec<glam::DVec3> {
+    let fast = crate::plan::fast::FastPlan::new(plan, Preset::Default);
+    let (mask, _) = crate::plan::source::split_sun(probe, &fast);
+    mask.iter()
+        .enumerate()
+        .filter(|(_, &b)| b)
+        .map(|(k, _)| {
+            let (x, y) = (k as u32 % probe.width, k as u32 / probe.width);
+            crate::math::direction::equirect_texel_direction(x, y, probe.width, probe.height)
+        })
+        .collect()
+}
+
+/// A mip's lobe radius for the bright stratum: the fast path's cone (3 lobe radii of
+/// 2 alpha) for mips >= 1, none (two texels) for level 0.
+fn lobe_radius(alpha: f64, level: usize) -> f64 {
+    if level == 0 {
+        0.0
+    } else {
+        6.0 * alpha
+    }
+}
+
+/// A mip's bright stratum: its texels (face index, i, j) and their reference values.
+pub type Stratum = (Vec<(usize, u32, u32)>, Vec<[f64; 3]>);
+
+/// The reference values of a probe for a plan, at [`sample_texels`] and at each mip's
+/// [`bright_texels`].
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ReferenceValues {
     /// Per specular mip, level 0 first.
     pub specular: Vec<Vec<[f64; 3]>>,
+    /// Per specular mip, the bright stratum's texels and values.
+    pub bright: Vec<Stratum>,
     /// The irradiance cube.
     pub irradiance: Vec<[f64; 3]>,
     /// SH9 by an independent quadrature (8 x 8 sub-samples per probe texel).
@@ -140,23 +197,41 @@ pub fn reference_values(
             .map(|&(f, i, j)| cube_texel_direction(f, i, j, size))
             .collect()
     };
+    let lights = bright_directions(probe, plan);
+    let fast = crate::plan::fast::FastPlan::new(plan, Preset::Default);
+    let (mask, _) = crate::plan::source::split_sun(probe, &fast);
     let mut specular = Vec::new();
+    let mut bright = Vec::new();
     for (m, level) in plan.levels.iter().enumerate() {
-        if m == 0 {
+        let stratum = bright_texels(&lights, level.size, lobe_radius(level.alpha, m));
+        let at = |texels: &[(CubeFace, u32, u32)], cube: &crate::texture::Cubemap| {
+            texels
+                .iter()
+                .map(|&(f, i, j)| cube.get(f, i, j).map(f64::from))
+                .collect::<Vec<_>>()
+        };
+        let values = if m == 0 {
+            // 16 chords everywhere, and the refined rules near the bright texels.
             let (cube, _) =
-                reference::area_resample_masked(probe, level.size, None, AreaRule::FINE);
-            specular.push(
-                sample_texels(level.size)
-                    .iter()
-                    .map(|&(f, i, j)| cube.get(f, i, j).map(f64::from))
-                    .collect(),
-            );
+                reference::area_resample_masked(probe, level.size, Some(&mask), AreaRule::FINE);
+            specular.push(at(&sample_texels(level.size), &cube));
+            at(&stratum, &cube)
         } else {
             specular.push(reference::specular_at(probe, level, &dirs(level.size)));
-        }
+            let d: Vec<glam::DVec3> = stratum
+                .iter()
+                .map(|&(f, i, j)| cube_texel_direction(f, i, j, level.size))
+                .collect();
+            reference::specular_at(probe, level, &d)
+        };
+        bright.push((
+            stratum.iter().map(|&(f, i, j)| (f.index(), i, j)).collect(),
+            values,
+        ));
     }
     ReferenceValues {
         specular,
+        bright,
         irradiance: reference::irradiance_at(probe, &dirs(irradiance_size)),
         sh9: reference::sh9_midpoint(probe, 8).to_vec(),
     }
@@ -167,6 +242,8 @@ pub fn reference_values(
 pub struct Errors {
     /// Per specular mip.
     pub specular: Vec<CubeError>,
+    /// Per specular mip, on its bright stratum (`None` without bright texels).
+    pub bright: Vec<Option<CubeError>>,
     /// The irradiance cube.
     pub irradiance: CubeError,
     /// Largest |c - c_ref| over SH9 coefficients and channels, relative to |c0|.
@@ -179,6 +256,16 @@ impl Errors {
     pub fn worst_specular(&self) -> f64 {
         self.specular.iter().map(|e| e.rel_rmse).fold(0.0, f64::max)
     }
+
+    /// The worst specular rel-RMSE over the mips' bright strata (0 without any).
+    #[must_use]
+    pub fn worst_bright(&self) -> f64 {
+        self.bright
+            .iter()
+            .flatten()
+            .map(|e| e.rel_rmse)
+            .fold(0.0, f64::max)
+    }
 }
 
 /// The errors of a bake's products.
@@ -189,6 +276,18 @@ pub fn errors(p: &BakeProducts, want: &ReferenceValues) -> Errors {
         .iter()
         .zip(&want.specular)
         .map(|(cube, w)| sampled_error(cube, &sample_texels(cube.size), w))
+        .collect();
+    let bright = p
+        .specular
+        .iter()
+        .zip(&want.bright)
+        .map(|(cube, (texels, w))| {
+            let at: Vec<(CubeFace, u32, u32)> = texels
+                .iter()
+                .map(|&(f, i, j)| (CubeFace::ALL[f % 6], i, j))
+                .collect();
+            (!at.is_empty()).then(|| sampled_error(cube, &at, w))
+        })
         .collect();
     let irradiance = p.irradiance.as_ref().map_or(
         CubeError {
@@ -211,6 +310,7 @@ pub fn errors(p: &BakeProducts, want: &ReferenceValues) -> Errors {
     });
     Errors {
         specular,
+        bright,
         irradiance,
         sh9_rel,
     }
@@ -271,6 +371,41 @@ pub fn knee(points: &[(f64, f64)], front: &[usize]) -> Option<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_bright_stratum_sees_what_the_grid_misses() {
+        // A sun texel's error: invisible to the 24 x 24 grid of a 256 face (the grid
+        // lands on ~1 texel in 110), seen by the bright stratum.
+        let size = 256;
+        let sun = glam::DVec3::new(0.31, 0.52, -0.79).normalize();
+        let stratum = bright_texels(&[sun], size, 0.0);
+        let (f, i, j) = crate::math::direction::direction_to_cube_texel(sun, size);
+        assert!(stratum.contains(&(f, i, j)), "the sun's own texel");
+        assert!(
+            stratum.len() >= 9 && stratum.len() <= 64,
+            "{}",
+            stratum.len()
+        );
+        let mut got = crate::texture::Cubemap::new(size);
+        for t in &mut got.texels {
+            *t = [1.0; 3];
+        }
+        let grid = sample_texels(size);
+        let want_grid = vec![[1.0; 3]; grid.len()];
+        let want_bright = vec![[1.0; 3]; stratum.len()];
+        let k = got.index(f, i, j);
+        got.texels[k] = [2.0; 3]; // planted: 100 % off at the sun
+        assert!(!grid.contains(&(f, i, j)));
+        assert_eq!(sampled_error(&got, &grid, &want_grid).rel_rmse, 0.0);
+        assert!(sampled_error(&got, &stratum, &want_bright).rel_rmse > 0.05);
+        // The lobe of a rough mip reaches further: more texels, capped.
+        let wide = bright_texels(&[sun], 128, lobe_radius(0.25, 1));
+        assert!(
+            wide.len() > 100 && wide.len() <= BRIGHT_MAX,
+            "{}",
+            wide.len()
+        );
+    }
 
     #[test]
     fn front_and_knee() {
