@@ -330,3 +330,111 @@ fn failed_writes_leave_nothing_behind() {
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
     let _ = Path::new("unused");
 }
+
+/// A cube whose texel (face f, i, j) of level m holds (f + 0.25 m, i / n, j / n) (and 1):
+/// every texel tells where it came from.
+fn labelled_cube(size: u32, levels: usize) -> Vec<Vec<f32>> {
+    (0..levels)
+        .map(|m| {
+            let n = (size >> m).max(1);
+            (0..6 * n * n)
+                .flat_map(|k| {
+                    let (f, i, j) = (k / (n * n), k % n, (k / n) % n);
+                    [
+                        f as f32 + 0.25 * m as f32,
+                        i as f32 / n as f32,
+                        j as f32 / n as f32,
+                        1.0,
+                    ]
+                })
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn dds_cubes_read_back_in_an_independent_parser() {
+    // OpenImageIO's DDS reader takes no uncompressed float DXGI format ("Unsupported DXGI
+    // format: 10"), so the cross-check is the `ddsfile` crate: header fields, then every
+    // face and mip decoded by its layout and compared with what was written.
+    use iblbake::texture::PixelFormat;
+    let size = 8u32;
+    let levels = labelled_cube(size, 4);
+    for (format, dxgi, tol) in [
+        (
+            PixelFormat::Rgba16f,
+            ddsfile::DxgiFormat::R16G16B16A16_Float,
+            2e-3,
+        ),
+        (
+            PixelFormat::Rgba32f,
+            ddsfile::DxgiFormat::R32G32B32A32_Float,
+            0.0,
+        ),
+        (
+            PixelFormat::B10g11r11,
+            ddsfile::DxgiFormat::R11G11B10_Float,
+            4e-2,
+        ),
+        (
+            PixelFormat::Rgb9e5,
+            ddsfile::DxgiFormat::R9G9B9E5_SharedExp,
+            2e-2,
+        ),
+    ] {
+        let (bytes, _) = iblbake::io::dds::encode_cube(format, size, &levels).unwrap();
+        let dds = ddsfile::Dds::read(&bytes[..]).unwrap();
+        assert_eq!(dds.get_dxgi_format(), Some(dxgi), "{}", format.name());
+        assert_eq!((dds.get_width(), dds.get_height()), (size, size));
+        assert_eq!(dds.get_num_mipmap_levels(), 4);
+        assert!(dds.header.caps2.contains(ddsfile::Caps2::CUBEMAP_ALLFACES));
+        assert_eq!(dds.get_num_array_layers(), 6, "six faces");
+        for face in 0..6u32 {
+            let data = dds.get_data(face).unwrap();
+            let mut at = 0usize;
+            for (m, level) in levels.iter().enumerate() {
+                let n = (size >> m) as usize;
+                for t in 0..n * n {
+                    let want = &level[(face as usize * n * n + t) * 4..][..3];
+                    let got: [f32; 3] = match format {
+                        PixelFormat::Rgba16f => std::array::from_fn(|c| {
+                            half::f16::from_le_bytes([data[at + 2 * c], data[at + 2 * c + 1]])
+                                .to_f32()
+                        }),
+                        PixelFormat::Rgba32f => std::array::from_fn(|c| {
+                            f32::from_le_bytes(data[at + 4 * c..at + 4 * c + 4].try_into().unwrap())
+                        }),
+                        _ => {
+                            let w = u32::from_le_bytes(data[at..at + 4].try_into().unwrap());
+                            if format == PixelFormat::Rgb9e5 {
+                                ktx2::decode_rgb9e5(w)
+                            } else {
+                                [
+                                    ktx2::decode_small_float(w & 0x7ff, 6),
+                                    ktx2::decode_small_float((w >> 11) & 0x7ff, 6),
+                                    ktx2::decode_small_float(w >> 22, 5),
+                                ]
+                            }
+                        }
+                    };
+                    for c in 0..3 {
+                        let scale = want[c].abs().max(if format == PixelFormat::Rgb9e5 {
+                            want.iter().fold(0.0f32, |a, v| a.max(v.abs()))
+                        } else {
+                            1.0
+                        });
+                        assert!(
+                            (got[c] - want[c]).abs() <= tol * scale.max(1e-3),
+                            "{} face {face} mip {m} texel {t} channel {c}: {} vs {}",
+                            format.name(),
+                            got[c],
+                            want[c]
+                        );
+                    }
+                    at += format.texel_bytes();
+                }
+            }
+            assert_eq!(at, data.len(), "face {face} holds exactly its mips");
+        }
+    }
+}

@@ -189,7 +189,9 @@ fn lcm(a: usize, b: usize) -> usize {
     a / gcd(a, b) * b
 }
 
-fn encode_texels(format: KtxFormat, data: &[f32], report: &mut EncodeReport) -> Vec<u8> {
+/// The bytes of `data` (`format.input_channels()` floats per texel) in `format`, little
+/// endian, counting what had to be clamped (shared with the DDS writer).
+pub(crate) fn encode_texels(format: KtxFormat, data: &[f32], report: &mut EncodeReport) -> Vec<u8> {
     let mut out = Vec::with_capacity(data.len() / format.input_channels() * format.texel_bytes());
     match format {
         KtxFormat::Rg16f | KtxFormat::Rgba16f => {

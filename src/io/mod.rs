@@ -3,6 +3,7 @@
 //! what to write where is decided by `bake`.
 
 pub mod atomic;
+pub mod dds;
 pub mod exr;
 pub mod hdr;
 pub mod ktx2;

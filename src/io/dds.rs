@@ -1,0 +1,155 @@
+//! DDS writer (Microsoft "DDS" with the DX10 extension header) for cube maps with mip
+//! levels: RGBA16F, RGBA32F, R11G11B10 and RGB9E5, as X3DOM and Direct3D-based viewers
+//! load them.
+//!
+//! Layout (Microsoft Learn, "DDS file layout for textures"): the magic `DDS `, the
+//! 124-byte `DDS_HEADER` (its pixel format is FourCC `DX10`), the 20-byte
+//! `DDS_HEADER_DXT10` (DXGI format, `D3D10_RESOURCE_DIMENSION_TEXTURE2D`,
+//! `DDS_RESOURCE_MISC_TEXTURECUBE`, array size 1), then the data face by face, each
+//! face's mips largest first. Face order +X, -X, +Y, -Y, +Z, -Z and texel order within a
+//! face are those of KTX2 (Vulkan took D3D's cube conventions), so the bytes of a face's
+//! level are the KTX2 file's. The packed formats' bit layouts match too: DXGI
+//! R11G11B10_FLOAT is VK B10G11R11_UFLOAT_PACK32, DXGI R9G9B9E5_SHAREDEXP is VK
+//! E5B9G9R9_UFLOAT_PACK32.
+
+use crate::io::ktx2::{encode_texels, EncodeReport};
+use crate::texture::PixelFormat;
+use crate::{Error, Result};
+
+/// The `DXGI_FORMAT` of a cube pixel format, if DDS cubes are written in it.
+#[must_use]
+pub fn dxgi_format(format: PixelFormat) -> Option<u32> {
+    match format {
+        PixelFormat::Rgba32f => Some(2),    // DXGI_FORMAT_R32G32B32A32_FLOAT
+        PixelFormat::Rgba16f => Some(10),   // DXGI_FORMAT_R16G16B16A16_FLOAT
+        PixelFormat::B10g11r11 => Some(26), // DXGI_FORMAT_R11G11B10_FLOAT
+        PixelFormat::Rgb9e5 => Some(67),    // DXGI_FORMAT_R9G9B9E5_SHAREDEXP
+        PixelFormat::Rg16f | PixelFormat::Rg32f => None,
+    }
+}
+
+const DDSD_CAPS: u32 = 0x1;
+const DDSD_HEIGHT: u32 = 0x2;
+const DDSD_WIDTH: u32 = 0x4;
+const DDSD_PITCH: u32 = 0x8;
+const DDSD_PIXELFORMAT: u32 = 0x1000;
+const DDSD_MIPMAPCOUNT: u32 = 0x2_0000;
+const DDPF_FOURCC: u32 = 0x4;
+const DDSCAPS_COMPLEX: u32 = 0x8;
+const DDSCAPS_TEXTURE: u32 = 0x1000;
+const DDSCAPS_MIPMAP: u32 = 0x40_0000;
+/// DDSCAPS2_CUBEMAP and every DDSCAPS2_CUBEMAP_POSITIVEX..NEGATIVEZ bit.
+const DDSCAPS2_CUBEMAP_ALL_FACES: u32 = 0x200 | 0x400 | 0x800 | 0x1000 | 0x2000 | 0x4000 | 0x8000;
+const D3D10_RESOURCE_DIMENSION_TEXTURE2D: u32 = 3;
+const DDS_RESOURCE_MISC_TEXTURECUBE: u32 = 0x4;
+
+/// Encodes a cube of face `size` whose level `m` (face `size >> m`) holds its six faces
+/// one after another, each row-major, 4 floats per texel (as `KtxTexture` levels).
+///
+/// # Errors
+/// [`Error::Encode`] for a format DDS cubes are not written in, or levels whose sizes do
+/// not match.
+pub fn encode_cube(
+    format: PixelFormat,
+    size: u32,
+    levels: &[Vec<f32>],
+) -> Result<(Vec<u8>, EncodeReport)> {
+    let dxgi = dxgi_format(format)
+        .ok_or_else(|| Error::encode("DDS", format!("no cube in {}", format.name())))?;
+    if size == 0 || levels.is_empty() || levels.len() > 1 + size.ilog2() as usize {
+        return Err(Error::encode("DDS", "a cube needs 1..=log2(size)+1 levels"));
+    }
+    for (m, l) in levels.iter().enumerate() {
+        let n = (size >> m).max(1) as usize;
+        if l.len() != 6 * n * n * 4 {
+            return Err(Error::encode(
+                "DDS",
+                format!("level {m} holds {} floats, not 6 x {n}^2 x 4", l.len()),
+            ));
+        }
+    }
+    let mut report = EncodeReport::default();
+    let encoded: Vec<Vec<u8>> = levels
+        .iter()
+        .map(|l| encode_texels(format, l, &mut report))
+        .collect();
+    let mut out = Vec::with_capacity(148 + encoded.iter().map(Vec::len).sum::<usize>());
+    let mut put = |v: u32| out.extend_from_slice(&v.to_le_bytes());
+    put(u32::from_le_bytes(*b"DDS "));
+    // DDS_HEADER
+    put(124);
+    put(DDSD_CAPS | DDSD_HEIGHT | DDSD_WIDTH | DDSD_PITCH | DDSD_PIXELFORMAT | DDSD_MIPMAPCOUNT);
+    put(size); // height
+    put(size); // width
+    put(size * format.texel_bytes() as u32); // pitch of a level-0 row
+    put(0); // depth
+    put(levels.len() as u32);
+    for _ in 0..11 {
+        put(0);
+    }
+    // DDS_PIXELFORMAT: FourCC DX10, the format is in the extension header.
+    put(32);
+    put(DDPF_FOURCC);
+    put(u32::from_le_bytes(*b"DX10"));
+    for _ in 0..5 {
+        put(0);
+    }
+    put(DDSCAPS_COMPLEX | DDSCAPS_TEXTURE | DDSCAPS_MIPMAP);
+    put(DDSCAPS2_CUBEMAP_ALL_FACES);
+    put(0);
+    put(0);
+    put(0);
+    // DDS_HEADER_DXT10
+    put(dxgi);
+    put(D3D10_RESOURCE_DIMENSION_TEXTURE2D);
+    put(DDS_RESOURCE_MISC_TEXTURECUBE);
+    put(1); // one cube
+    put(0); // alpha mode unknown
+            // Face-major, then mips.
+    for face in 0..6 {
+        for (m, bytes) in encoded.iter().enumerate() {
+            let n = (size >> m).max(1) as usize;
+            let face_bytes = n * n * format.texel_bytes();
+            out.extend_from_slice(&bytes[face * face_bytes..(face + 1) * face_bytes]);
+        }
+    }
+    Ok((out, report))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn header_and_layout() {
+        let size = 4u32;
+        let levels: Vec<Vec<f32>> = (0..3)
+            .map(|m| {
+                let n = (size >> m) as usize;
+                (0..6 * n * n)
+                    .flat_map(|k| [k as f32, m as f32, (k / (n * n)) as f32, 1.0])
+                    .collect()
+            })
+            .collect();
+        let (bytes, report) = encode_cube(PixelFormat::Rgba32f, size, &levels).unwrap();
+        assert_eq!(report, EncodeReport::default());
+        let word = |k: usize| u32::from_le_bytes(bytes[4 * k..4 * k + 4].try_into().unwrap());
+        assert_eq!(&bytes[..4], b"DDS ");
+        assert_eq!((word(1), word(3), word(4), word(7)), (124, 4, 4, 3));
+        assert_eq!(word(5), 4 * 16); // pitch
+        assert_eq!(&bytes[84..88], b"DX10");
+        assert_eq!(word(28), 0xFE00); // every cube face
+        assert_eq!((word(32), word(33), word(34), word(35)), (2, 3, 4, 1));
+        // 148 header bytes, then face 0's three mips, then face 1's ...
+        let texels_per_face: usize = (0..3).map(|m| ((size >> m) * (size >> m)) as usize).sum();
+        assert_eq!(bytes.len(), 148 + 6 * texels_per_face * 16);
+        let f32_at = |off: usize| f32::from_le_bytes(bytes[off..off + 4].try_into().unwrap());
+        // The second face starts after face 0's 16 + 4 + 1 texels: its mip 0, face 1.
+        let face1 = 148 + texels_per_face * 16;
+        assert_eq!((f32_at(face1 + 4), f32_at(face1 + 8)), (0.0, 1.0));
+        assert_eq!(f32_at(148 + 16 * 16 + 4), 1.0); // face 0's mip 1
+        assert!(encode_cube(PixelFormat::Rg16f, size, &levels).is_err());
+        assert!(encode_cube(PixelFormat::Rgba16f, size, &levels[..1]).is_ok());
+        assert!(encode_cube(PixelFormat::Rgba16f, 8, &levels).is_err());
+    }
+}
