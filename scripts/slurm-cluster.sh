@@ -8,6 +8,8 @@
 # (scripts/test.sh installs them). On failure `start` prints the reason and the tail of
 # the daemon's log on stderr and exits 1 (after stopping what it started).
 set -euo pipefail
+# The daemons live in /usr/sbin, which a non-login PATH may lack.
+export PATH="$PATH:/usr/sbin:/sbin"
 
 cmd=${1:-}
 dir=${2:-}

@@ -20,6 +20,7 @@ pub struct BatchArgs {
     pub only: Option<String>,
     pub depfiles: bool,
     pub emit: Option<Emit>,
+    pub max_memory: Option<u64>,
 }
 
 pub fn run(args: &BatchArgs) -> Result<()> {
@@ -132,6 +133,9 @@ pub fn run(args: &BatchArgs) -> Result<()> {
         &RunConfig {
             jobs,
             threads,
+            max_memory: args
+                .max_memory
+                .unwrap_or_else(iblbake::bake::default_max_memory),
             force: args.force,
             depfiles: args.depfiles,
             lut_cache: cache.as_deref(),

@@ -29,6 +29,9 @@ pub struct RunConfig<'a> {
     pub depfiles: bool,
     /// The LUT cache folder, for the jobs that use it.
     pub lut_cache: Option<&'a Path>,
+    /// Bytes the whole batch may use: each of the `jobs` at once gets an equal share
+    /// (`BakeJob::max_memory`).
+    pub max_memory: u64,
 }
 
 /// What became of one job: `--json` prints one per line.
@@ -136,7 +139,13 @@ impl Backends {
 
 /// One job: check its depfile's place, bake (incremental unless forced), write the
 /// depfile.
-fn run_job(batch: &Batch, job: &JobSpec, backends: &Backends, config: &RunConfig<'_>) -> JobReport {
+fn run_job(
+    batch: &Batch,
+    job: &JobSpec,
+    backends: &Backends,
+    config: &RunConfig<'_>,
+    max_memory: u64,
+) -> JobReport {
     let started = Instant::now();
     let mut report = JobReport {
         job: job.index,
@@ -166,6 +175,7 @@ fn run_job(batch: &Batch, job: &JobSpec, backends: &Backends, config: &RunConfig
                 backend,
                 lut_cache: config.lut_cache.filter(|_| job.lut_cache),
                 incremental: !config.force,
+                max_memory,
             },
             &|_: Event<'_>| {},
         )
@@ -204,6 +214,7 @@ pub fn run(
 ) -> Result<Vec<JobReport>> {
     let takers = config.jobs.clamp(1, selected.len().max(1));
     let threads = config.threads.max(takers);
+    let share = config.max_memory / takers as u64;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .thread_name(|i| format!("iblbake-batch-{i}"))
@@ -222,7 +233,7 @@ pub fn run(
         let Some(&k) = selected.get(n) else { break };
         let job = &batch.jobs[k];
         let report = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            run_job(batch, job, backends, config)
+            run_job(batch, job, backends, config, share)
         }))
         .unwrap_or_else(|panic| {
             let what = panic
