@@ -13,4 +13,5 @@ mod layers;
 mod level0;
 mod lut;
 mod probes;
+mod scene;
 mod stress;

@@ -52,9 +52,20 @@ pub enum Command {
         /// Pixel format of the cubes.
         #[arg(long, value_enum, default_value_t = CubeFormat::Rgba16f)]
         format: CubeFormat,
-        /// What to bake, comma-separated.
-        #[arg(long, value_enum, value_delimiter = ',', default_values_t = Output::ALL.to_vec())]
-        outputs: Vec<Output>,
+        /// What to bake, comma-separated (default: all; with --scene: the scene's plan,
+        /// and a list given with --scene must be a subset of it).
+        #[arg(long, value_enum, value_delimiter = ',')]
+        outputs: Option<Vec<Output>>,
+        /// A scene (glTF 2.0 .gltf / .glb, the paper's glTF 1.0 XYZ_materials_pbr, or
+        /// X3D with PhysicalMaterial): bake only what its used materials can sample
+        /// (`iblbake plan` shows the plan); the other specular mips get a cheap fill
+        /// (the 2x2 mean of the mip above), listed in the cube's iblbake.exactLevels.
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        /// With --scene: keep specular level 0 exact for a skybox drawn from mip 0 (the
+        /// bake computes level 0 exactly in any case: it is the source pass).
+        #[arg(long, requires = "scene")]
+        keep_background: bool,
         /// How: draft, default or high (the fast path; see README for their measured
         /// error), or reference (f64 brute force over every probe texel; small probes).
         #[arg(long, value_enum, default_value_t = QualityName::Default)]
@@ -82,6 +93,31 @@ pub enum Command {
         /// bake that would need more is refused before any work, saying what it needs.
         #[arg(long, value_parser = parse_bytes)]
         max_memory: Option<u64>,
+    },
+    /// Print what a scene-aware bake of PROBE for SCENE would compute: the outputs,
+    /// the specular roughness range and exact mips, irradiance / SH, sheen, the LUTs,
+    /// what is skipped and why, and the used materials.
+    Plan {
+        /// The probe (Radiance .hdr or OpenEXR .exr, equirect 2:1).
+        probe: PathBuf,
+        /// The scene (glTF 2.0 .gltf / .glb, glTF 1.0 XYZ_materials_pbr, X3D).
+        #[arg(long)]
+        scene: PathBuf,
+        /// Specular level-0 face size (power of two).
+        #[arg(long, default_value_t = DEFAULT_FACE)]
+        size: u32,
+        /// Smallest specular face.
+        #[arg(long, default_value_t = DEFAULT_MIN_FACE)]
+        min_face: u32,
+        /// Roughness per mip: linear (r = m/(M-1)) or filament (m/(M-1) = r(2-r)).
+        #[arg(long, value_enum, default_value_t = RoughnessMapping::Linear)]
+        roughness_map: RoughnessMapping,
+        /// Keep specular level 0 exact (a skybox drawn from mip 0).
+        #[arg(long)]
+        keep_background: bool,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
     },
     /// Build a split-sum BRDF look-up table (docs/conventions.md, "Split-sum BRDF
     /// look-up table"): x = NdotV, y = perceptual roughness, texel centres.

@@ -12,7 +12,8 @@ use iblbake::backend::{Backend, BackendChoice};
 use iblbake::bake::{BakeJob, Event};
 use iblbake::plan::fast::Preset;
 use iblbake::plan::lut::LutPlan;
-use iblbake::plan::settings::{BakeOptions, BakeSettings, Quality};
+use iblbake::plan::scene::ScenePlan;
+use iblbake::plan::settings::{BakeOptions, BakeSettings, Output, Quality};
 use iblbake::texture::{LutFormat, PixelFormat};
 use std::io::Write;
 use std::process::ExitCode;
@@ -71,6 +72,8 @@ fn run(cli: Cli) -> Result<()> {
             roughness_map,
             format,
             outputs,
+            scene,
+            keep_background,
             quality,
             sanitize,
             json,
@@ -80,6 +83,49 @@ fn run(cli: Cli) -> Result<()> {
             max_memory,
         } => {
             // Validate every argument before reading the probe.
+            let plan = match &scene {
+                Some(path) => Some(scene_plan(
+                    path,
+                    size,
+                    min_face,
+                    roughness_map,
+                    keep_background,
+                )?),
+                None => None,
+            };
+            let outputs = match (&plan, outputs) {
+                (None, o) => o.unwrap_or_else(|| Output::ALL.to_vec()),
+                (Some(p), None) => p.bake_outputs(),
+                (Some(p), Some(o)) => {
+                    let need = p.bake_outputs();
+                    if let Some(extra) = o.iter().find(|x| !need.contains(x)) {
+                        let names: Vec<&str> = need.iter().map(|n| n.name()).collect();
+                        anyhow::bail!(
+                            "invalid --outputs {:?}: the scene's plan does not need it (it needs {}; see iblbake plan)",
+                            extra.name(),
+                            if names.is_empty() { "nothing".to_string() } else { names.join(",") }
+                        );
+                    }
+                    o
+                }
+            };
+            if let (Some(p), Some(path)) = (&plan, &scene) {
+                if p.outputs.is_empty() {
+                    say(&format!(
+                        "iblbake: info: {} needs no IBL data ({}): nothing baked\n",
+                        path.display(),
+                        p.skipped.first().map_or("", |s| s.why.as_str())
+                    ));
+                    if json {
+                        let v = serde_json::json!({ "files": [], "plan": p });
+                        print_stdout(&(serde_json::to_string_pretty(&v)? + "\n"))?;
+                    }
+                    return Ok(());
+                }
+                if p.sheen.is_some() {
+                    say("iblbake: warning: the scene has sheen: the Charlie cube and Charlie LUT its plan lists are not baked yet\n");
+                }
+            }
             let settings = BakeSettings::build(&BakeOptions {
                 size,
                 min_face,
@@ -90,6 +136,10 @@ fn run(cli: Cli) -> Result<()> {
                 quality: quality.into(),
                 sanitize,
             })?;
+            let settings = match &plan {
+                Some(p) => settings.with_exact_levels(&p.exact_levels()),
+                None => settings,
+            };
             let max_memory = max_memory.unwrap_or_else(iblbake::bake::default_max_memory);
             settings.check_memory(0, 0, max_memory)?;
             iblbake::io::output_set::check_target(&output)?;
@@ -144,6 +194,26 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+        Command::Plan {
+            probe,
+            scene,
+            size,
+            min_face,
+            roughness_map,
+            keep_background,
+            json,
+        } => {
+            if probe.as_os_str() != "-" && !probe.is_file() {
+                anyhow::bail!("{}: no such probe file", probe.display());
+            }
+            let plan = scene_plan(&scene, size, min_face, roughness_map, keep_background)?;
+            let text = if json {
+                serde_json::to_string_pretty(&plan)? + "\n"
+            } else {
+                plan_text(&plan)
+            };
+            print_stdout(&text)
+        }
         #[cfg(feature = "bench")]
         Command::Bench {
             probes,
@@ -181,6 +251,63 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// Reads `path` and plans a scene-aware bake of the chain `size`..`min_face`, printing
+/// the reader's warnings (one line each).
+fn scene_plan(
+    path: &std::path::Path,
+    size: u32,
+    min_face: u32,
+    mapping: iblbake::plan::specular::RoughnessMapping,
+    keep_background: bool,
+) -> Result<ScenePlan> {
+    let spec = iblbake::plan::specular::SpecularPlan::new(size, min_face, mapping)?;
+    let scene = iblbake::io::scene::read_scene(path)?;
+    for w in &scene.warnings {
+        say(&format!("iblbake: warning: {w}\n"));
+    }
+    Ok(ScenePlan::new(&scene, &spec, keep_background))
+}
+
+/// `iblbake plan` without --json.
+fn plan_text(p: &ScenePlan) -> String {
+    use std::fmt::Write as _;
+    let mut o = String::new();
+    let r = |r: iblbake::io::scene::Range| format!("{:.3}-{:.3}", r.0, r.1);
+    if p.outputs.is_empty() {
+        o.push_str("outputs:    none (nothing to bake)\n");
+    } else {
+        let _ = writeln!(o, "outputs:    {}", p.outputs.join(", "));
+    }
+    if let Some(s) = &p.specular {
+        let _ = writeln!(
+            o,
+            "specular:   roughness {}, exact levels {:?}, face {}",
+            r(s.roughness),
+            s.exact_levels,
+            s.face
+        );
+    }
+    let _ = writeln!(o, "irradiance: {}\nsh:         {}", p.irradiance, p.sh);
+    if let Some(s) = &p.sheen {
+        let _ = writeln!(o, "sheen:      charlie cube, roughness {}", r(s.roughness));
+    }
+    let _ = writeln!(o, "luts:       {}", p.luts.join(", "));
+    for s in &p.skipped {
+        let _ = writeln!(o, "skipped:    {}: {}", s.what, s.why);
+    }
+    for m in &p.materials {
+        let _ = writeln!(
+            o,
+            "material:   {:?} roughness {} metallic {} [{}]",
+            m.name,
+            r(m.roughness),
+            r(m.metallic),
+            m.features.join(", ")
+        );
+    }
+    o
 }
 
 /// Writes to stderr, ignoring failure: a full or closed stderr must not stop a bake

@@ -22,6 +22,13 @@ pub struct BakeProducts {
     pub luts: Vec<BrdfLut>,
 }
 
+/// The cheap fill of a specular mip no material reads (a scene-aware bake,
+/// `plan::scene`): the 2 x 2 mean of the level above, so the chain keeps its length,
+/// sizes and mapping at a cost of one pass over the level above.
+fn fill(above: &Cubemap) -> Cubemap {
+    above.downsample()
+}
+
 /// Computes every asked-for product of a prepared probe on `backend`; `clock` times and
 /// reports each stage as it completes; `lut_source` provides each LUT (built, or from a
 /// cache of the CPU kernel's results, so a bake's bytes never depend on the backend).
@@ -47,7 +54,11 @@ pub fn compute(
                     .push(reference::area_resample(probe, settings.face_size));
                 clock.done(Stage::Specular { level: 0, r: 0.0 });
                 for (m, level) in plan.levels.iter().enumerate().skip(1) {
-                    p.specular.push(reference::specular(probe, level));
+                    p.specular.push(if settings.is_exact(m) {
+                        reference::specular(probe, level)
+                    } else {
+                        fill(&p.specular[m - 1])
+                    });
                     clock.done(Stage::Specular {
                         level: m,
                         r: level.perceptual_roughness,
@@ -84,8 +95,11 @@ pub fn compute(
                 p.specular.push(level0);
                 clock.done(Stage::Specular { level: 0, r: 0.0 });
                 for (m, level) in plan.levels.iter().enumerate().skip(1) {
-                    p.specular
-                        .push(backend.prefilter_level(&sources, level, &fast.levels[m])?);
+                    p.specular.push(if settings.is_exact(m) {
+                        backend.prefilter_level(&sources, level, &fast.levels[m])?
+                    } else {
+                        fill(&p.specular[m - 1])
+                    });
                     clock.done(Stage::Specular {
                         level: m,
                         r: level.perceptual_roughness,

@@ -101,6 +101,11 @@ pub fn write_bake(
             format!("{} ({})", plan.mapping.name(), plan.mapping.formula()),
         );
         meta.insert("iblbake.roughness.per_mip".into(), plan.roughness_list());
+        if let Some(levels) = settings.exact_levels_list() {
+            // A scene-aware bake: only these mips hold the GGX integral; the others are
+            // the 2 x 2 mean of the mip above (plan::scene, bake::compute).
+            meta.insert("iblbake.exactLevels".into(), levels);
+        }
         files.push(write_cube(
             dir,
             "specular.ktx2",

@@ -9,6 +9,7 @@ pub mod ktx2;
 pub mod limits;
 pub mod output_set;
 pub mod png;
+pub mod scene;
 
 use crate::texture::{Equirect, PixelFormat};
 use crate::{Error, Result};

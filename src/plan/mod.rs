@@ -4,6 +4,7 @@
 
 pub mod fast;
 pub mod lut;
+pub mod scene;
 pub mod settings;
 pub mod source;
 pub mod specular;

@@ -197,6 +197,9 @@ pub struct BakeSettings {
     pub fast: Option<FastPlan>,
     /// The LUTs to write (empty unless `lut` is asked for).
     pub luts: Vec<LutPlan>,
+    /// The specular mips that get the full integral (a scene-aware bake,
+    /// `plan::scene`); the others get the cheap fill (`bake::compute`). `None`: all.
+    pub exact_levels: Option<Vec<usize>>,
 }
 
 impl BakeSettings {
@@ -244,6 +247,40 @@ impl BakeSettings {
             plan,
             fast,
             luts,
+            exact_levels: None,
+        })
+    }
+
+    /// Restricts the full integral to the specular mips `levels` (a scene-aware bake);
+    /// level 0 is always exact, being the source pass's by-product.
+    #[must_use]
+    pub fn with_exact_levels(mut self, levels: &[usize]) -> BakeSettings {
+        let mut v: Vec<usize> = levels
+            .iter()
+            .copied()
+            .chain([0])
+            .filter(|&m| m < self.plan.levels.len())
+            .collect();
+        v.sort_unstable();
+        v.dedup();
+        self.exact_levels = Some(v);
+        self
+    }
+
+    /// Whether specular mip `m` gets the full integral.
+    #[must_use]
+    pub fn is_exact(&self, m: usize) -> bool {
+        self.exact_levels.as_ref().is_none_or(|v| v.contains(&m))
+    }
+
+    /// The exact levels as "0,2,3" (metadata), `None` for a full bake.
+    #[must_use]
+    pub fn exact_levels_list(&self) -> Option<String> {
+        self.exact_levels.as_ref().map(|v| {
+            v.iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+                .join(",")
         })
     }
 
@@ -265,7 +302,9 @@ impl BakeSettings {
             },
             self.sanitize,
             outs.join(",")
-        )
+        ) + &self
+            .exact_levels_list()
+            .map_or_else(String::new, |l| format!(" exact-levels={l}"))
     }
 
     /// Whether SH9 is computed (for `sh9.json` and for the manifests, which carry it).

@@ -44,6 +44,33 @@ impl Cubemap {
         })
     }
 
+    /// The next mip down: each texel the mean of its 2 x 2 children (a cheap fill
+    /// for a mip nothing samples; a 1-texel face stays as it is).
+    #[must_use]
+    pub fn downsample(&self) -> Cubemap {
+        if self.size <= 1 {
+            return self.clone();
+        }
+        let n = self.size / 2;
+        let mut out = Cubemap::new(n);
+        for face in CubeFace::ALL {
+            for j in 0..n {
+                for i in 0..n {
+                    let mut acc = [0.0f32; 3];
+                    for (di, dj) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                        let t = self.get(face, 2 * i + di, 2 * j + dj);
+                        for c in 0..3 {
+                            acc[c] += t[c];
+                        }
+                    }
+                    let k = out.index(face, i, j);
+                    out.texels[k] = acc.map(|v| v * 0.25);
+                }
+            }
+        }
+        out
+    }
+
     /// The texels as RGBA floats (alpha 1), face after face, for a container.
     #[must_use]
     pub fn to_rgba(&self) -> Vec<f32> {

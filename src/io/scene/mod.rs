@@ -1,0 +1,258 @@
+//! Scene readers, materials only: what a scene's used materials say about roughness,
+//! metallic and the shading features that decide which IBL data a renderer samples.
+//! The decision itself (which outputs and mips) is `plan::scene`; this layer only
+//! reads files: glTF 2.0 (`.gltf`, `.glb`), the paper's glTF 1.0 `XYZ_materials_pbr`
+//! (`../shared/paper.md`, section 6.1) and X3D `PhysicalMaterial` (section 6.2).
+//!
+//! Only materials that some mesh primitive (glTF) or shape (X3D) uses count. Problems
+//! that leave a material's needs unknown (a missing texture, no roughness, an unknown
+//! extension) are warnings, and the material is widened to the conservative choice
+//! (the full range); an unreadable file or invalid JSON / XML is an error naming the
+//! file and the position.
+
+mod gltf;
+mod x3d;
+
+use crate::{Error, Result};
+use std::path::{Path, PathBuf};
+
+/// A closed interval `[min, max]`.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Range(pub f64, pub f64);
+
+impl Range {
+    /// The whole unit interval: the conservative choice.
+    pub const FULL: Range = Range(0.0, 1.0);
+
+    /// A single value.
+    #[must_use]
+    pub fn at(v: f64) -> Range {
+        let v = v.clamp(0.0, 1.0);
+        Range(v, v)
+    }
+
+    /// Both ends times `f`, clamped to [0, 1].
+    #[must_use]
+    pub fn scaled(self, f: f64) -> Range {
+        let (a, b) = ((self.0 * f).clamp(0.0, 1.0), (self.1 * f).clamp(0.0, 1.0));
+        Range(a.min(b), a.max(b))
+    }
+
+    /// The smallest interval holding both.
+    #[must_use]
+    pub fn union(self, o: Range) -> Range {
+        Range(self.0.min(o.0), self.1.max(o.1))
+    }
+}
+
+/// A shading feature of a material, as the glTF extension (or the paper's model) names it.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Feature {
+    /// `KHR_materials_unlit`: no lighting at all.
+    Unlit,
+    /// The core metallic-roughness model (glTF 2.0 core, the paper's PBR technique, X3D
+    /// `PhysicalMaterial`).
+    MetallicRoughness,
+    /// `KHR_materials_clearcoat`.
+    Clearcoat,
+    /// `KHR_materials_sheen`.
+    Sheen,
+    /// `KHR_materials_anisotropy`.
+    Anisotropy,
+    /// `KHR_materials_transmission`.
+    Transmission,
+    /// `KHR_materials_volume`.
+    Volume,
+    /// `KHR_materials_iridescence`.
+    Iridescence,
+    /// `KHR_materials_specular`.
+    Specular,
+    /// `KHR_materials_ior`.
+    Ior,
+    /// `KHR_materials_diffuse_transmission`.
+    DiffuseTransmission,
+    /// An extension this reader does not know (the material is taken at full range).
+    Unknown(String),
+}
+
+impl Feature {
+    /// The name printed in plans.
+    #[must_use]
+    pub fn name(&self) -> String {
+        match self {
+            Feature::Unlit => "unlit".into(),
+            Feature::MetallicRoughness => "metallic-roughness".into(),
+            Feature::Clearcoat => "clearcoat".into(),
+            Feature::Sheen => "sheen".into(),
+            Feature::Anisotropy => "anisotropy".into(),
+            Feature::Transmission => "transmission".into(),
+            Feature::Volume => "volume".into(),
+            Feature::Iridescence => "iridescence".into(),
+            Feature::Specular => "specular".into(),
+            Feature::Ior => "ior".into(),
+            Feature::DiffuseTransmission => "diffuse-transmission".into(),
+            Feature::Unknown(n) => format!("unknown:{n}"),
+        }
+    }
+}
+
+/// One used material: the ranges its shading can take over the surface.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneMaterial {
+    /// Its name (or `material N` when it has none).
+    pub name: String,
+    /// Features, sorted.
+    pub features: Vec<Feature>,
+    /// Perceptual roughness of the base layer (factor x texture channel).
+    pub roughness: Range,
+    /// Metallic (factor x texture channel).
+    pub metallic: Range,
+    /// The clearcoat layer's roughness, when the coat is on.
+    pub coat_roughness: Option<Range>,
+    /// The sheen layer's roughness, when sheen is on.
+    pub sheen_roughness: Option<Range>,
+}
+
+impl SceneMaterial {
+    /// A lit metallic-roughness material of the given ranges.
+    #[must_use]
+    pub fn lit(name: String, roughness: Range, metallic: Range) -> SceneMaterial {
+        SceneMaterial {
+            name,
+            features: vec![Feature::MetallicRoughness],
+            roughness,
+            metallic,
+            coat_roughness: None,
+            sheen_roughness: None,
+        }
+    }
+
+    /// Whether it has `f`.
+    #[must_use]
+    pub fn has(&self, f: &Feature) -> bool {
+        self.features.contains(f)
+    }
+}
+
+/// What a scene file says about its used materials.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Scene {
+    /// The scene file.
+    pub path: PathBuf,
+    /// Every used material, in file order.
+    pub materials: Vec<SceneMaterial>,
+    /// One line each: what was unknown and the conservative choice taken.
+    pub warnings: Vec<String>,
+}
+
+/// Reads a scene file, choosing the reader by content (the GLB magic, XML, JSON with
+/// `asset.version` 2.x, else the glTF 1.0 form).
+///
+/// # Errors
+/// [`Error::Io`] when the file cannot be read; [`Error::InvalidInput`] naming the file
+/// and the line and column for invalid JSON / XML or a broken GLB container.
+pub fn read_scene(path: &Path) -> Result<Scene> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let mut scene = Scene {
+        path: path.to_path_buf(),
+        ..Scene::default()
+    };
+    let first = bytes.iter().find(|b| !b.is_ascii_whitespace()).copied();
+    if bytes.starts_with(b"glTF") {
+        let (json, bin) = gltf::glb_chunks(path, &bytes)?;
+        gltf::read(path, dir, json, bin, true, &mut scene)?;
+    } else if first == Some(b'<') {
+        x3d::read(path, dir, &bytes, &mut scene)?;
+    } else {
+        gltf::read(path, dir, &bytes, None, false, &mut scene)?;
+    }
+    Ok(scene)
+}
+
+/// The invalid-input error for `path`.
+fn bad(path: &Path, reason: impl Into<String>) -> Error {
+    Error::InvalidInput {
+        path: path.to_path_buf(),
+        reason: reason.into(),
+    }
+}
+
+/// Which channel of a texture carries a quantity.
+#[derive(Clone, Copy, Debug)]
+enum Channel {
+    R = 0,
+    G = 1,
+    B = 2,
+    A = 3,
+}
+
+/// The [min, max] of `channel` over every texel of an encoded image (PNG), in [0, 1].
+/// `None` (with the reason) when it cannot be decoded.
+fn channel_range(bytes: &[u8], channel: Channel) -> std::result::Result<Range, String> {
+    let img = image::load_from_memory(bytes).map_err(|e| e.to_string())?;
+    let rgba = img.into_rgba32f();
+    let c = channel as usize;
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for p in rgba.pixels() {
+        let v = f64::from(p.0[c]);
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if lo > hi {
+        return Err("the image has no texels".into());
+    }
+    Ok(Range(lo.clamp(0.0, 1.0), hi.clamp(0.0, 1.0)))
+}
+
+/// Reads a texture file `uri` relative to `dir` and reduces `channel` to its range;
+/// on failure pushes a warning and gives the full range.
+fn file_channel_range(
+    scene: &mut Scene,
+    dir: &Path,
+    uri: &str,
+    channel: Channel,
+    what: &str,
+) -> Range {
+    let result = if uri.starts_with("data:") {
+        Err("embedded data: URIs are not decoded".to_string())
+    } else {
+        let p = dir.join(percent_decode(uri));
+        std::fs::read(&p)
+            .map_err(|e| format!("{}: {e}", p.display()))
+            .and_then(|b| channel_range(&b, channel))
+    };
+    match result {
+        Ok(r) => r,
+        Err(why) => {
+            let msg = format!(
+                "{}: {what}: texture {uri:?} unusable ({why}); taking the full range 0-1",
+                scene.path.display()
+            );
+            scene.warnings.push(msg);
+            Range::FULL
+        }
+    }
+}
+
+/// `%20` and friends in a URI.
+fn percent_decode(s: &str) -> String {
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'%' && i + 2 < b.len() {
+            if let Some(v) = std::str::from_utf8(&b[i + 1..i + 3])
+                .ok()
+                .and_then(|h| u8::from_str_radix(h, 16).ok())
+            {
+                out.push(v);
+                i += 3;
+                continue;
+            }
+        }
+        out.push(b[i]);
+        i += 1;
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
