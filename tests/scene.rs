@@ -670,3 +670,44 @@ fn skipping_is_never_wrong_on_synthetic_scenes() {
     );
     assert!(names.contains(&"specular.ktx2".to_string()));
 }
+
+/// Standard base64 (for an embedded image).
+fn base64(bytes: &[u8]) -> String {
+    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut s = String::new();
+    for c in bytes.chunks(3) {
+        let n = (u32::from(c[0]) << 16)
+            | (u32::from(*c.get(1).unwrap_or(&0)) << 8)
+            | u32::from(*c.get(2).unwrap_or(&0));
+        for k in 0..4 {
+            if k <= c.len() {
+                s.push(A[((n >> (18 - 6 * k)) & 63) as usize] as char);
+            } else {
+                s.push('=');
+            }
+        }
+    }
+    s
+}
+
+#[test]
+fn embedded_data_uri_textures_are_decoded() {
+    let dir = test_dir("scene-data-uri");
+    write_mr_png(&dir);
+    let png = std::fs::read(dir.join("mr.png")).unwrap();
+    let uri = format!("data:image/png;base64,{}", base64(&png));
+    let doc = json!({"asset": {"version": "2.0"},
+        "materials": [{"pbrMetallicRoughness": {"metallicRoughnessTexture": {"index": 0}}}],
+        "meshes": [{"primitives": [{"attributes": {}, "material": 0}]}],
+        "textures": [{"source": 0}], "images": [{"uri": uri}]});
+    std::fs::remove_file(dir.join("mr.png")).unwrap();
+    std::fs::write(dir.join("s.gltf"), doc.to_string()).unwrap();
+    let (p, w) = plan_of(&dir.join("s.gltf"));
+    assert!(w.is_empty(), "{w:?}");
+    let m = &p.materials[0];
+    assert!(
+        (m.roughness.0 - 0.2).abs() < 1e-6 && (m.roughness.1 - 0.8).abs() < 1e-6,
+        "{m:?}"
+    );
+    assert_eq!(m.metallic, Range(1.0, 1.0));
+}

@@ -219,9 +219,7 @@ fn buffer_view(ctx: &Ctx<'_>, bv: usize) -> std::result::Result<Vec<u8>, String>
     let data: Vec<u8> = match ctx.doc["buffers"][buffer]["uri"].as_str() {
         None if buffer == 0 => ctx.bin.ok_or("no BIN chunk")?.to_vec(),
         None => return Err(format!("buffer {buffer} has no uri")),
-        Some(uri) if uri.starts_with("data:") => {
-            return Err("embedded data: URIs are not decoded".into())
-        }
+        Some(uri) if uri.starts_with("data:") => super::data_uri(uri)?,
         Some(uri) => {
             let p = ctx.dir.join(super::percent_decode(uri));
             std::fs::read(&p).map_err(|e| format!("{}: {e}", p.display()))?

@@ -215,7 +215,7 @@ fn file_channel_range(
     what: &str,
 ) -> Range {
     let result = if uri.starts_with("data:") {
-        Err("embedded data: URIs are not decoded".to_string())
+        data_uri(uri).and_then(|b| channel_range(&b, channel))
     } else {
         let p = dir.join(percent_decode(uri));
         std::fs::read(&p)
@@ -255,4 +255,38 @@ fn percent_decode(s: &str) -> String {
         i += 1;
     }
     String::from_utf8_lossy(&out).into_owned()
+}
+
+/// The bytes of a `data:[type];base64,PAYLOAD` URI (RFC 2397; glTF embeds images so).
+pub(super) fn data_uri(uri: &str) -> std::result::Result<Vec<u8>, String> {
+    let (head, payload) = uri.split_once(',').ok_or("a data: URI without a comma")?;
+    if !head.ends_with(";base64") {
+        return Err("a data: URI that is not base64".into());
+    }
+    let value = |c: u8| -> Option<u32> {
+        Some(u32::from(match c {
+            b'A'..=b'Z' => c - b'A',
+            b'a'..=b'z' => c - b'a' + 26,
+            b'0'..=b'9' => c - b'0' + 52,
+            b'+' | b'-' => 62,
+            b'/' | b'_' => 63,
+            _ => return None,
+        }))
+    };
+    let mut out = Vec::with_capacity(payload.len() / 4 * 3);
+    let (mut acc, mut bits) = (0u32, 0u32);
+    for &c in payload.as_bytes() {
+        if c == b'=' || c.is_ascii_whitespace() {
+            continue;
+        }
+        let v = value(c).ok_or_else(|| format!("invalid base64 byte {:?}", c as char))?;
+        acc = (acc << 6) | v;
+        bits += 6;
+        if bits >= 8 {
+            bits -= 8;
+            out.push((acc >> bits) as u8);
+            acc &= (1 << bits) - 1;
+        }
+    }
+    Ok(out)
 }
