@@ -613,3 +613,69 @@ fn slurm_array_bakes_every_job_and_a_resubmission_is_all_up_to_date() {
     assert_eq!(mtime(&dir.join("out/p0/specular.ktx2")), t);
     drop(cluster);
 }
+
+#[test]
+fn scenes_in_a_batch_plan_each_job_and_their_files_are_inputs() {
+    // A job with `scene` bakes what the scene needs (as `bake --scene`), a scene of only
+    // unlit materials bakes nothing; the scene and its textures are in the depfile and
+    // in the stamp, so a changed texture rebakes and an unchanged one is up to date.
+    let dir = util::test_dir("batch_scene");
+    probes(&dir, 1, 32);
+    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("testdata/scenes");
+    for (scene, files) in [
+        (
+            "MetalRoughSpheres",
+            &["MetalRoughSpheres.gltf", "Spheres_MetalRough.png"][..],
+        ),
+        ("UnlitTest", &["UnlitTest.gltf"][..]),
+    ] {
+        std::fs::create_dir_all(dir.join(scene)).unwrap();
+        for f in files {
+            std::fs::copy(src.join(scene).join(f), dir.join(scene).join(f)).unwrap();
+        }
+    }
+    std::fs::write(
+        dir.join("jobs.toml"),
+        format!(
+            "{TINY}\n[[job]]\nprobe = \"probes/p0.exr\"\noutput = \"out/spheres\"\nscene = \"MetalRoughSpheres/MetalRoughSpheres.gltf\"\ndepfile = \"spheres.d\"\n\n[[job]]\nprobe = \"probes/p0.exr\"\noutput = \"out/unlit\"\nscene = \"UnlitTest/UnlitTest.gltf\"\n"
+        ),
+    )
+    .unwrap();
+    std::fs::create_dir(dir.join("out")).unwrap();
+    let o = iblbake(&["batch", "jobs.toml", "--json"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r = records(&o);
+    assert!(intact(&dir.join("out/spheres")));
+    let settings = read_record(&dir.join("out/spheres")).unwrap().stamp["settings"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    assert!(settings.contains("exact-levels="), "{settings}");
+    assert!(
+        !dir.join("out/unlit").exists(),
+        "an unlit scene bakes nothing"
+    );
+    let unlit = r.iter().find(|j| j["job"] == 1).unwrap();
+    assert!(
+        unlit["warnings"].to_string().contains("nothing baked"),
+        "{r:?}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.join("spheres.d")).unwrap(),
+        "out/spheres/.iblbake-set.json: \\\n  probes/p0.exr \\\n  jobs.toml \\\n  MetalRoughSpheres/MetalRoughSpheres.gltf \\\n  MetalRoughSpheres/Spheres_MetalRough.png\n"
+    );
+    // Unchanged: up to date. A texture changed (its bytes): rebaked.
+    let o = iblbake(&["batch", "jobs.toml", "--json", "--only", "0"], &dir);
+    assert_eq!(records(&o)[0]["up_to_date"], true, "{}", stderr(&o));
+    let tex = dir.join("MetalRoughSpheres/Spheres_MetalRough.png");
+    let mut bytes = std::fs::read(&tex).unwrap();
+    bytes.extend_from_slice(b"\0"); // a trailing byte: still a valid PNG
+    std::fs::write(&tex, bytes).unwrap();
+    let o = iblbake(&["batch", "jobs.toml", "--json", "--only", "0"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        records(&o)[0]["up_to_date"],
+        false,
+        "a changed texture rebakes"
+    );
+}

@@ -85,62 +85,45 @@ fn run(cli: Cli) -> Result<()> {
             depfile,
         } => {
             // Validate every argument before reading the probe.
-            let plan = match &scene {
-                Some(path) => Some(scene_plan(
-                    path,
-                    size,
-                    min_face,
-                    roughness_map,
-                    keep_background,
-                )?),
-                None => None,
-            };
-            let outputs = match (&plan, outputs) {
-                (None, o) => o.unwrap_or_else(|| Output::ALL.to_vec()),
-                (Some(p), None) => p.bake_outputs(),
-                (Some(p), Some(o)) => {
-                    let need = p.bake_outputs();
-                    if let Some(extra) = o.iter().find(|x| !need.contains(x)) {
-                        let names: Vec<&str> = need.iter().map(|n| n.name()).collect();
-                        anyhow::bail!(
-                            "invalid --outputs {:?}: the scene's plan does not need it (it needs {}; see iblbake plan)",
-                            extra.name(),
-                            if names.is_empty() { "nothing".to_string() } else { names.join(",") }
-                        );
-                    }
-                    o
-                }
-            };
-            if let (Some(p), Some(path)) = (&plan, &scene) {
-                if p.outputs.is_empty() {
-                    say(&format!(
-                        "iblbake: info: {} needs no IBL data ({}): nothing baked\n",
-                        path.display(),
-                        p.skipped.first().map_or("", |s| s.why.as_str())
-                    ));
-                    if json {
-                        let v = serde_json::json!({ "files": [], "plan": p });
-                        print_stdout(&(serde_json::to_string_pretty(&v)? + "\n"))?;
-                    }
-                    return Ok(());
-                }
-                if p.sheen.is_some() {
-                    say("iblbake: warning: the scene has sheen: the Charlie cube and Charlie LUT its plan lists are not baked yet\n");
-                }
-            }
-            let settings = BakeSettings::build(&BakeOptions {
+            let options = BakeOptions {
                 size,
                 min_face,
                 irradiance_size,
                 roughness_map,
                 format,
-                outputs,
+                outputs: outputs.clone().unwrap_or_else(|| Output::ALL.to_vec()),
                 quality: quality.into(),
                 sanitize,
-            })?;
-            let settings = match &plan {
-                Some(p) => settings.with_exact_levels(&p.exact_levels()),
-                None => settings,
+            };
+            let (settings, inputs) = match &scene {
+                None => (BakeSettings::build(&options)?, Vec::new()),
+                Some(path) => {
+                    let sb = iblbake::bake::scene::scene_bake(
+                        &options,
+                        outputs.as_deref(),
+                        path,
+                        keep_background,
+                    )?;
+                    for w in &sb.warnings {
+                        say(&format!("iblbake: warning: {w}\n"));
+                    }
+                    let Some(settings) = sb.settings else {
+                        say(&format!(
+                            "iblbake: info: {} needs no IBL data ({}): nothing baked\n",
+                            path.display(),
+                            sb.plan.skipped.first().map_or("", |s| s.why.as_str())
+                        ));
+                        if json {
+                            let v = serde_json::json!({ "files": [], "plan": sb.plan });
+                            print_stdout(&(serde_json::to_string_pretty(&v)? + "\n"))?;
+                        }
+                        return Ok(());
+                    };
+                    if sb.plan.sheen.is_some() {
+                        say("iblbake: warning: the scene has sheen: the Charlie cube and Charlie LUT its plan lists are not baked yet\n");
+                    }
+                    (settings, sb.inputs)
+                }
             };
             let max_memory = max_memory.unwrap_or_else(iblbake::bake::default_max_memory);
             settings.check_memory(0, 0, max_memory)?;
@@ -181,6 +164,7 @@ fn run(cli: Cli) -> Result<()> {
                     lut_cache: cache.as_deref(),
                     incremental,
                     max_memory,
+                    inputs: &inputs,
                 },
                 &events,
             );
@@ -190,7 +174,9 @@ fn run(cli: Cli) -> Result<()> {
             let run = run?;
             if let Some(d) = &depfile {
                 let target = iblbake::batch::depfile::target(&output);
-                iblbake::batch::depfile::write(d, &target, &[&probe])?;
+                let mut deps: Vec<&std::path::Path> = vec![&probe];
+                deps.extend(inputs.iter().map(std::path::PathBuf::as_path));
+                iblbake::batch::depfile::write(d, &target, &deps)?;
             }
             if run.up_to_date && tty {
                 say(&format!("iblbake: {} is up to date\n", output.display()));

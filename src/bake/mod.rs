@@ -8,6 +8,7 @@ pub mod lut_cache;
 pub mod manifest;
 pub mod metadata;
 pub mod probe;
+pub mod scene;
 pub mod stage;
 pub mod write;
 
@@ -80,6 +81,9 @@ pub struct BakeJob<'a> {
     pub lut_cache: Option<&'a Path>,
     /// Skip the bake when the folder holds this very bake, intact.
     pub incremental: bool,
+    /// Other files the bake's result depends on (a scene and its textures): their
+    /// hashes are part of the stamp.
+    pub inputs: &'a [std::path::PathBuf],
     /// Bytes the bake may use ([`BakeSettings::memory_estimate`] is checked against it
     /// before any work, and no more of the probe file than this is read).
     pub max_memory: u64,
@@ -136,6 +140,7 @@ pub fn run(job: &BakeJob<'_>, events: &dyn Fn(Event<'_>)) -> Result<BakeRun> {
         lut_cache,
         incremental,
         max_memory,
+        inputs,
     } = *job;
     let progress = |p: Progress| events(Event::Progress(p));
     let mut clock = StageClock::new(Stage::planned(settings, backend).len(), &progress);
@@ -145,7 +150,18 @@ pub fn run(job: &BakeJob<'_>, events: &dyn Fn(Event<'_>)) -> Result<BakeRun> {
     // decoded.
     let bytes = crate::io::read_input(probe, max_memory)?;
     let source_hash = sha256_hex(&bytes);
-    let stamp = stamp(settings, backend, &source_hash);
+    let mut stamp = stamp(settings, backend, &source_hash);
+    if !inputs.is_empty() {
+        let hashes = inputs
+            .iter()
+            .map(|p| {
+                std::fs::read(p)
+                    .map(|b| sha256_hex(&b))
+                    .map_err(|e| crate::Error::io(p, e))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        stamp["inputs_sha256"] = serde_json::json!(hashes);
+    }
     let summary = |files, probe_report, warnings, stages: &[(Stage, f64)]| BakeSummary {
         backend: backend.describe(),
         files,

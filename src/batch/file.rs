@@ -46,6 +46,11 @@ pub struct Entry {
     /// `--no-lut-cache`.
     #[serde(alias = "no_lut_cache")]
     pub no_lut_cache: Option<bool>,
+    /// `--scene`: a pattern with `{stem}`, relative to the jobs file.
+    pub scene: Option<String>,
+    /// `--keep-background` (with `scene`).
+    #[serde(alias = "keep_background")]
+    pub keep_background: Option<bool>,
 }
 
 /// The whole file.
@@ -80,7 +85,9 @@ impl Entry {
             quality,
             sanitize,
             backend,
-            no_lut_cache
+            no_lut_cache,
+            scene,
+            keep_background
         )
     }
 

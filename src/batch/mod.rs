@@ -48,6 +48,10 @@ pub struct JobSpec {
     pub backend: Option<BackendChoice>,
     /// Whether the LUTs come from the cache (not `no-lut-cache`).
     pub lut_cache: bool,
+    /// The files besides the probe the bake reads (a scene and its textures).
+    pub inputs: Vec<PathBuf>,
+    /// Why the job bakes nothing (its scene needs no IBL data), if so.
+    pub nothing: Option<String>,
 }
 
 impl JobSpec {
@@ -230,15 +234,44 @@ impl Batch {
                     Some(d) => Some(resolve(&base, &expand(d, &stem).map_err(|e| bad(line, e))?)),
                     None => None,
                 };
+                // A scene decides the job's outputs and exact levels (bake::scene, as
+                // `bake --scene` does).
+                let (settings, inputs, nothing) = match &entry.scene {
+                    None => (settings.clone(), Vec::new(), None),
+                    Some(sc) => {
+                        let scene = resolve(&base, &expand(sc, &stem).map_err(|e| bad(line, e))?);
+                        let sb = crate::bake::scene::scene_bake(
+                            &entry.options(),
+                            entry.outputs.as_deref(),
+                            &scene,
+                            entry.keep_background.unwrap_or(false),
+                        )
+                        .map_err(|e| bad(line, format!("{which}: {e}")))?;
+                        warnings.extend(sb.warnings.iter().cloned());
+                        match sb.settings {
+                            Some(s) => (s, sb.inputs, None),
+                            None => (
+                                settings.clone(),
+                                sb.inputs,
+                                Some(format!(
+                                    "{} needs no IBL data: nothing baked",
+                                    scene.display()
+                                )),
+                            ),
+                        }
+                    }
+                };
                 jobs.push(JobSpec {
                     index: jobs.len(),
                     line,
                     probe: p,
                     output: out,
                     depfile: dep,
-                    settings: settings.clone(),
+                    settings,
                     backend: entry.backend,
                     lut_cache: !entry.no_lut_cache.unwrap_or(false),
+                    inputs,
+                    nothing,
                 });
             }
         }

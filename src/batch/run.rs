@@ -10,7 +10,7 @@ use crate::bake::write::WrittenFile;
 use crate::bake::{BakeJob, Event};
 use crate::plan::settings::Quality;
 use crate::{Error, Result};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
@@ -163,6 +163,10 @@ fn run_job(
         job.depfile.clone()
     };
     let result = (|| -> std::result::Result<(), String> {
+        if let Some(why) = &job.nothing {
+            report.warnings.push(why.clone());
+            return Ok(());
+        }
         let backend = backends.get(job)?;
         if let Some(d) = &depfile {
             super::depfile::check(d, &job.output).map_err(|e| error_line(&e))?;
@@ -176,6 +180,7 @@ fn run_job(
                 lut_cache: config.lut_cache.filter(|_| job.lut_cache),
                 incremental: !config.force,
                 max_memory,
+                inputs: &job.inputs,
             },
             &|_: Event<'_>| {},
         )
@@ -184,12 +189,10 @@ fn run_job(
         report.up_to_date = bake.up_to_date;
         report.warnings = bake.summary.warnings.iter().map(|w| one_line(w)).collect();
         if let Some(d) = &depfile {
-            super::depfile::write(
-                d,
-                &super::depfile::target(&job.output),
-                &[&job.probe, &batch.file],
-            )
-            .map_err(|e| error_line(&e))?;
+            let mut deps: Vec<&Path> = vec![&job.probe, &batch.file];
+            deps.extend(job.inputs.iter().map(PathBuf::as_path));
+            super::depfile::write(d, &super::depfile::target(&job.output), &deps)
+                .map_err(|e| error_line(&e))?;
         }
         Ok(())
     })();

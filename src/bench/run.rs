@@ -157,6 +157,7 @@ pub fn run(cfg: &BenchConfig, gpu: Option<&Backend>, log: &dyn Fn(&str)) -> Resu
                         lut_cache: Some(&lut_dir),
                         incremental: false,
                         max_memory: crate::bake::default_max_memory(),
+                        inputs: &[],
                     },
                     &|_| {},
                 )?;

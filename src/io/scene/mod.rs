@@ -143,6 +143,9 @@ pub struct Scene {
     pub materials: Vec<SceneMaterial>,
     /// One line each: what was unknown and the conservative choice taken.
     pub warnings: Vec<String>,
+    /// Every file read (the scene, then its textures that exist), for depfiles and the
+    /// incremental stamp.
+    pub inputs: Vec<PathBuf>,
 }
 
 /// Reads a scene file, choosing the reader by content (the GLB magic, XML, JSON with
@@ -156,6 +159,7 @@ pub fn read_scene(path: &Path) -> Result<Scene> {
     let dir = path.parent().unwrap_or(Path::new("."));
     let mut scene = Scene {
         path: path.to_path_buf(),
+        inputs: vec![path.to_path_buf()],
         ..Scene::default()
     };
     let first = bytes.iter().find(|b| !b.is_ascii_whitespace()).copied();
@@ -218,9 +222,11 @@ fn file_channel_range(
         data_uri(uri).and_then(|b| channel_range(&b, channel))
     } else {
         let p = dir.join(percent_decode(uri));
-        std::fs::read(&p)
-            .map_err(|e| format!("{}: {e}", p.display()))
-            .and_then(|b| channel_range(&b, channel))
+        let read = std::fs::read(&p).map_err(|e| format!("{}: {e}", p.display()));
+        if read.is_ok() && !scene.inputs.contains(&p) {
+            scene.inputs.push(p.clone());
+        }
+        read.and_then(|b| channel_range(&b, channel))
     };
     match result {
         Ok(r) => r,
