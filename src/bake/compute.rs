@@ -29,6 +29,31 @@ fn fill(above: &Cubemap) -> Cubemap {
     above.downsample()
 }
 
+/// The specular chain from its level 0: each exact mip by `level_fn` (mip index and
+/// level), the others filled from the mip above; every mip reported as a stage.
+fn chain(
+    settings: &BakeSettings,
+    level0: Cubemap,
+    clock: &mut StageClock<'_>,
+    level_fn: &mut dyn FnMut(usize, &crate::plan::specular::SpecularLevel) -> Result<Cubemap>,
+) -> Result<Vec<Cubemap>> {
+    let mut cubes = vec![level0];
+    clock.done(Stage::Specular { level: 0, r: 0.0 });
+    for (m, level) in settings.plan.levels.iter().enumerate().skip(1) {
+        let cube = if settings.is_exact(m) {
+            level_fn(m, level)?
+        } else {
+            fill(&cubes[m - 1])
+        };
+        cubes.push(cube);
+        clock.done(Stage::Specular {
+            level: m,
+            r: level.perceptual_roughness,
+        });
+    }
+    Ok(cubes)
+}
+
 /// Computes every asked-for product of a prepared probe on `backend`; `clock` times and
 /// reports each stage as it completes; `lut_source` provides each LUT (built, or from a
 /// cache of the CPU kernel's results, so a bake's bytes never depend on the backend).
@@ -44,26 +69,15 @@ pub fn compute(
     clock: &mut StageClock<'_>,
 ) -> Result<BakeProducts> {
     let outs = &settings.outputs;
-    let plan = &settings.plan;
     let mut p = BakeProducts::default();
     match (settings.quality, &settings.fast) {
         (Quality::Reference, _) => {
             settings.check_reference_budget(probe.width, probe.height)?;
             if outs.has(Output::Specular) {
-                p.specular
-                    .push(reference::area_resample(probe, settings.face_size));
-                clock.done(Stage::Specular { level: 0, r: 0.0 });
-                for (m, level) in plan.levels.iter().enumerate().skip(1) {
-                    p.specular.push(if settings.is_exact(m) {
-                        reference::specular(probe, level)
-                    } else {
-                        fill(&p.specular[m - 1])
-                    });
-                    clock.done(Stage::Specular {
-                        level: m,
-                        r: level.perceptual_roughness,
-                    });
-                }
+                let level0 = reference::area_resample(probe, settings.face_size);
+                p.specular = chain(settings, level0, clock, &mut |_, level| {
+                    Ok(reference::specular(probe, level))
+                })?;
             }
             if outs.has(Output::Irradiance) {
                 p.irradiance = Some(reference::irradiance(probe, settings.irradiance_size));
@@ -92,19 +106,9 @@ pub fn compute(
                 clock.done(Stage::Upload);
             }
             if outs.has(Output::Specular) {
-                p.specular.push(level0);
-                clock.done(Stage::Specular { level: 0, r: 0.0 });
-                for (m, level) in plan.levels.iter().enumerate().skip(1) {
-                    p.specular.push(if settings.is_exact(m) {
-                        backend.prefilter_level(&sources, level, &fast.levels[m])?
-                    } else {
-                        fill(&p.specular[m - 1])
-                    });
-                    clock.done(Stage::Specular {
-                        level: m,
-                        r: level.perceptual_roughness,
-                    });
-                }
+                p.specular = chain(settings, level0, clock, &mut |m, level| {
+                    backend.prefilter_level(&sources, level, &fast.levels[m])
+                })?;
             }
             if outs.has(Output::Irradiance) {
                 p.irradiance =

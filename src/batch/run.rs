@@ -147,16 +147,7 @@ fn run_job(
     max_memory: u64,
 ) -> JobReport {
     let started = Instant::now();
-    let mut report = JobReport {
-        job: job.index,
-        probe: one_line(&job.probe.display().to_string()),
-        output: one_line(&job.output.display().to_string()),
-        files: Vec::new(),
-        seconds: 0.0,
-        up_to_date: false,
-        warnings: Vec::new(),
-        error: None,
-    };
+    let mut report = JobReport::of(job);
     let depfile = if config.depfiles {
         Some(job.depfile_or_default())
     } else {
@@ -245,14 +236,8 @@ pub fn run(
                 .or_else(|| panic.downcast_ref::<String>().cloned())
                 .unwrap_or_default();
             JobReport {
-                job: job.index,
-                probe: one_line(&job.probe.display().to_string()),
-                output: one_line(&job.output.display().to_string()),
-                files: Vec::new(),
-                seconds: 0.0,
-                up_to_date: false,
-                warnings: Vec::new(),
                 error: Some(one_line(&format!("internal error (panic): {what}"))),
+                ..JobReport::of(job)
             }
         });
         on_done(&report);
@@ -262,4 +247,20 @@ pub fn run(
     });
     let reports = reports.into_inner().unwrap_or_else(|p| p.into_inner());
     Ok(reports.into_iter().flatten().collect())
+}
+
+impl JobReport {
+    /// The report of `job` before it runs: nothing written, no error.
+    fn of(job: &JobSpec) -> JobReport {
+        JobReport {
+            job: job.index,
+            probe: one_line(&job.probe.display().to_string()),
+            output: one_line(&job.output.display().to_string()),
+            files: Vec::new(),
+            seconds: 0.0,
+            up_to_date: false,
+            warnings: Vec::new(),
+            error: None,
+        }
+    }
 }
