@@ -74,7 +74,20 @@ pub fn compute(
         (Quality::Reference, _) => {
             settings.check_reference_budget(probe.width, probe.height)?;
             if outs.has(Output::Specular) {
-                let level0 = reference::area_resample(probe, settings.face_size);
+                // The reference's level 0: 16 chords per edge everywhere, and the refined
+                // rules near the bright texels (the default preset's sparse set), as the
+                // bench's level-0 reference.
+                let fast = crate::plan::fast::FastPlan::new(
+                    &settings.plan,
+                    crate::plan::fast::Preset::Default,
+                );
+                let (mask, _) = crate::plan::source::split_sun(probe, &fast);
+                let (level0, _) = reference::area_resample_masked(
+                    probe,
+                    settings.face_size,
+                    Some(&mask),
+                    crate::plan::fast::AreaRule::FINE,
+                );
                 p.specular = chain(settings, level0, clock, &mut |_, level| {
                     Ok(reference::specular(probe, level))
                 })?;
