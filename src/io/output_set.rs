@@ -91,20 +91,6 @@ pub fn touch_record(dir: &Path) -> Result<()> {
         .map_err(|e| Error::io(&path, e))
 }
 
-/// `s` with control characters escaped, cut to `max` characters.
-fn short(s: &str, max: usize) -> String {
-    s.chars()
-        .flat_map(|c| {
-            if c.is_control() {
-                c.escape_default().collect::<Vec<_>>()
-            } else {
-                vec![c]
-            }
-        })
-        .take(max)
-        .collect()
-}
-
 /// The folder's parent and its own name, for the sibling names.
 fn split(dir: &Path) -> Result<(PathBuf, String)> {
     let bad = |why: &str| {
@@ -175,7 +161,7 @@ pub fn check_target(dir: &Path) -> Result<()> {
             reason: format!(
                 "holds {} file(s) iblbake did not write ({}{}); the whole folder is replaced by each bake, so use an empty or new folder",
                 foreign.len(),
-                short(&shown.join(", "), 80),
+                crate::io::limits::printable_str(&shown.join(", "), 80),
                 if foreign.len() > 3 { ", ..." } else { "" }
             ),
         });
