@@ -6,7 +6,7 @@
 
 use crate::util::{iblbake, test_dir, testdata, write_probe};
 use iblbake::io::scene::{read_scene, Range};
-use iblbake::plan::scene::{lod, ScenePlan};
+use iblbake::plan::scene::ScenePlan;
 use iblbake::plan::specular::{RoughnessMapping, SpecularPlan};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
@@ -504,7 +504,7 @@ fn trilinear(
     r: f64,
     d: glam::DVec3,
 ) -> [f64; 3] {
-    let l = lod(mapping, r, levels.len());
+    let l = mapping.lod(r, levels.len(), size);
     let (m0, t) = (l.floor() as usize, l - l.floor());
     let m1 = (m0 + 1).min(levels.len() - 1);
     let a = bilinear(&levels[m0], size >> m0, d);

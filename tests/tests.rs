@@ -16,3 +16,4 @@ mod lut;
 mod probes;
 mod scene;
 mod stress;
+mod targets;

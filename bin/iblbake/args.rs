@@ -8,6 +8,7 @@ use iblbake::plan::settings::{
     Output, QualityName, DEFAULT_FACE, DEFAULT_IRRADIANCE_FACE, DEFAULT_MIN_FACE,
 };
 use iblbake::plan::specular::RoughnessMapping;
+use iblbake::plan::target::Target;
 use iblbake::texture::{CubeFormat, LutFormat, LutVariant};
 use std::path::PathBuf;
 
@@ -53,6 +54,16 @@ pub enum Command {
         /// Pixel format of the cubes.
         #[arg(long, value_enum, default_value_t = CubeFormat::Rgba16f)]
         format: CubeFormat,
+        /// The engines to write for, comma-separated: contract (the files of
+        /// docs/conventions.md), three, babylon. One target writes into OUTPUT, several
+        /// into OUTPUT/<target>/ (docs/conventions.md, "Targets").
+        #[arg(
+            long = "target",
+            value_enum,
+            value_delimiter = ',',
+            default_value = "contract"
+        )]
+        targets: Vec<Target>,
         /// What to bake, comma-separated (default: all; with --scene: the scene's plan,
         /// and a list given with --scene must be a subset of it).
         #[arg(long, value_enum, value_delimiter = ',')]

@@ -15,6 +15,7 @@ use iblbake::plan::fast::Preset;
 use iblbake::plan::lut::LutPlan;
 use iblbake::plan::scene::ScenePlan;
 use iblbake::plan::settings::{BakeOptions, BakeSettings, Output, Quality};
+use iblbake::plan::target::Target;
 use iblbake::texture::{LutFormat, PixelFormat};
 use std::io::Write;
 use std::process::ExitCode;
@@ -83,7 +84,11 @@ fn run(cli: Cli) -> Result<()> {
             incremental,
             max_memory,
             depfile,
+            targets,
         } => {
+            if scene.is_some() && targets != [Target::Contract] {
+                anyhow::bail!("--scene plans the contract's chain: give it without --target (or --target contract)");
+            }
             // Validate every argument before reading the probe.
             let options = BakeOptions {
                 size,
@@ -94,6 +99,7 @@ fn run(cli: Cli) -> Result<()> {
                 outputs: outputs.clone().unwrap_or_else(|| Output::ALL.to_vec()),
                 quality: quality.into(),
                 sanitize,
+                targets,
             };
             let (settings, inputs) = match &scene {
                 None => (BakeSettings::build(&options)?, Vec::new()),

@@ -10,6 +10,7 @@ pub mod metadata;
 pub mod probe;
 pub mod scene;
 pub mod stage;
+pub mod target;
 pub mod write;
 
 use crate::backend::{Backend, BackendLabel};
@@ -203,11 +204,45 @@ pub fn run(job: &BakeJob<'_>, events: &dyn Fn(Event<'_>)) -> Result<BakeRun> {
     let luts = |p: &crate::plan::lut::LutPlan| {
         lut_cache::load_or_build(lut_cache, p, || crate::backend::cpu::brdf_lut::brdf_lut(p))
     };
-    let products = compute::compute(&equirect, settings, backend, &luts, &mut clock)?;
+    // The bake runs once per distinct roughness mapping of the targets; each target
+    // transforms and encodes the products of its mapping (`bake::target`).
+    let mut baked: Vec<(crate::plan::specular::RoughnessMapping, BakeProducts)> = Vec::new();
+    for mapping in settings.target_mappings() {
+        let s = settings.with_mapping(mapping)?;
+        baked.push((
+            mapping,
+            compute::compute(&equirect, &s, backend, &luts, &mut clock)?,
+        ));
+    }
     drop(equirect);
     let label = backend.label();
-    let (files, mut warnings) =
-        write::write_bake(set.path(), &products, settings, &label, &source_hash)?;
+    let single = settings.targets.len() == 1;
+    let mut files = Vec::new();
+    let mut warnings = Vec::new();
+    for &target in &settings.targets {
+        let mapping = target.mapping(settings.mapping);
+        let Some((_, products)) = baked.iter().find(|(m, _)| *m == mapping) else {
+            continue;
+        };
+        let mut s = settings.with_mapping(mapping)?;
+        s.targets = vec![target];
+        let dir = if single {
+            set.path().to_path_buf()
+        } else {
+            let d = set.path().join(target.name());
+            std::fs::create_dir(&d).map_err(|e| crate::Error::io(&d, e))?;
+            d
+        };
+        let (f, w) = target::write_target(target, &dir, products, &s, &label, &source_hash)?;
+        files.extend(f.into_iter().map(|mut f| {
+            if !single {
+                f.name = format!("{}/{}", target.name(), f.name);
+            }
+            f
+        }));
+        warnings.extend(w);
+    }
+    let products = baked.swap_remove(0).1;
     set.commit(stamp.clone())?;
     clock.done(Stage::Write);
     if probe_report.negatives_clamped > 0 {

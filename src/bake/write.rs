@@ -21,7 +21,7 @@ pub struct WrittenFile {
 }
 
 /// Writes `bytes` as `dir/name` atomically and records it.
-fn write_file(dir: &Path, name: &str, bytes: &[u8]) -> Result<WrittenFile> {
+pub(crate) fn write_file(dir: &Path, name: &str, bytes: &[u8]) -> Result<WrittenFile> {
     write_atomic(&dir.join(name), bytes)?;
     Ok(WrittenFile {
         name: name.to_string(),
@@ -29,7 +29,7 @@ fn write_file(dir: &Path, name: &str, bytes: &[u8]) -> Result<WrittenFile> {
     })
 }
 
-fn cube_metadata(
+pub(crate) fn cube_metadata(
     quantity: &str,
     settings: &BakeSettings,
     backend: &str,
@@ -49,7 +49,7 @@ fn cube_metadata(
     ])
 }
 
-fn write_cube(
+pub(crate) fn write_cube(
     dir: &Path,
     name: &str,
     levels: &[Cubemap],

@@ -104,6 +104,7 @@ impl Entry {
             outputs: self.outputs.clone().unwrap_or(d.outputs),
             quality: self.quality.map_or(d.quality, Into::into),
             sanitize: self.sanitize.unwrap_or(d.sanitize),
+            targets: d.targets,
         }
     }
 }

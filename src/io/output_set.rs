@@ -59,17 +59,34 @@ pub fn read_record(dir: &Path) -> Option<SetRecord> {
     serde_json::from_slice(&bytes).ok()
 }
 
+/// Every file under `dir`, as paths relative to it with `/` between folders (a bake
+/// for several engine targets writes one folder per target), sorted.
+fn files_in(dir: &Path) -> std::io::Result<Vec<String>> {
+    fn walk(dir: &Path, prefix: &str, out: &mut Vec<String>) -> std::io::Result<()> {
+        for e in std::fs::read_dir(dir)? {
+            let e = e?;
+            let name = format!("{prefix}{}", e.file_name().to_string_lossy());
+            if e.file_type()?.is_dir() {
+                walk(&e.path(), &format!("{name}/"), out)?;
+            } else {
+                out.push(name);
+            }
+        }
+        Ok(())
+    }
+    let mut out = Vec::new();
+    walk(dir, "", &mut out)?;
+    out.sort();
+    Ok(out)
+}
+
 /// Whether every file of `record` is in `dir` with its size and hash, and nothing else.
 #[must_use]
 pub fn is_intact(dir: &Path, record: &SetRecord) -> bool {
-    let Ok(entries) = std::fs::read_dir(dir) else {
+    let Ok(names) = files_in(dir) else {
         return false;
     };
-    let names: Vec<String> = entries
-        .filter_map(|e| e.ok())
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| n != RECORD)
-        .collect();
+    let names: Vec<String> = names.into_iter().filter(|n| n != RECORD).collect();
     names.len() == record.files.len()
         && record.files.iter().all(|f| {
             std::fs::read(dir.join(&f.name))
@@ -140,11 +157,18 @@ pub fn check_target(dir: &Path) -> Result<()> {
         });
     }
     let record = read_record(dir);
+    // A top-level name is the set's if it is a recorded file or the folder of some
+    // (a bake for several targets: `three/specular.ktx2`).
     let known = |n: &str| {
         n == RECORD
-            || record
-                .as_ref()
-                .is_some_and(|r| r.files.iter().any(|f| f.name == n))
+            || record.as_ref().is_some_and(|r| {
+                r.files.iter().any(|f| {
+                    f.name == n
+                        || f.name
+                            .strip_prefix(n)
+                            .is_some_and(|rest| rest.starts_with('/'))
+                })
+            })
     };
     let foreign: Vec<String> = std::fs::read_dir(dir)
         .map_err(|e| Error::io(dir, e))?
@@ -254,18 +278,21 @@ impl SetWriter {
     /// [`Error::Io`] naming the file or folder; the previous set is then untouched.
     pub fn commit(mut self, stamp: serde_json::Value) -> Result<SetRecord> {
         let mut files = Vec::new();
-        let entries = std::fs::read_dir(&self.tmp).map_err(|e| Error::io(&self.tmp, e))?;
-        for e in entries {
-            let e = e.map_err(|e| Error::io(&self.tmp, e))?;
-            let name = e.file_name().to_string_lossy().into_owned();
-            let bytes = std::fs::read(e.path()).map_err(|err| Error::io(e.path(), err))?;
+        for name in files_in(&self.tmp).map_err(|e| Error::io(&self.tmp, e))? {
+            let path = self.tmp.join(&name);
+            let bytes = std::fs::read(&path).map_err(|err| Error::io(&path, err))?;
             files.push(SetFile {
                 name,
                 bytes: bytes.len() as u64,
                 sha256: sha256_hex(&bytes),
             });
         }
-        files.sort_by(|a, b| a.name.cmp(&b.name));
+        for d in files
+            .iter()
+            .filter_map(|f| f.name.split_once('/').map(|p| p.0))
+        {
+            sync_dir(&self.tmp.join(d))?;
+        }
         let record = SetRecord { stamp, files };
         let text =
             serde_json::to_vec_pretty(&record).map_err(|e| Error::encode("JSON", e.to_string()))?;

@@ -46,3 +46,106 @@ pub fn encode_rg16(
     }
     Ok(out)
 }
+
+/// Babylon.js's RGBD range: `toRGBD` (`Shaders/ShadersInclude/helperFunctions`,
+/// `rgbdMaxRange = 255.`): values up to 255 are representable.
+pub const RGBD_MAX: f32 = 255.0;
+
+/// Babylon.js's gamma (`LinearEncodePowerApprox = 2.2`; its RGBD decode post-process
+/// runs without `USE_EXACT_SRGB_CONVERSIONS`, the engine default
+/// `useExactSrgbConversions = false`, so `toLinearSpace(c) = pow(c, 2.2)`).
+const RGBD_GAMMA: f64 = 2.2;
+
+/// One texel as Babylon.js encodes RGBD (`toRGBD`): D = max(255 / max(r, g, b), 1),
+/// D = saturate(floor(D) / 255); rgb = saturate((c D)^(1 / 2.2)); alpha = D, each
+/// then stored as round(255 v). Returns the bytes and whether a channel exceeded
+/// [`RGBD_MAX`] (clamped). Negative values are clamped to 0.
+#[must_use]
+pub fn rgbd_encode(c: [f32; 3]) -> ([u8; 4], bool) {
+    let c = c.map(|v| f64::from(v.max(0.0)));
+    let max = c[0].max(c[1]).max(c[2]).max(1e-7); // maxEps
+    let d = (f64::from(RGBD_MAX) / max).max(1.0).floor().min(255.0);
+    let clamped = max > f64::from(RGBD_MAX);
+    let q = |v: f64| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
+    let rgb = c.map(|v| q((v * d / 255.0).powf(1.0 / RGBD_GAMMA)));
+    ([rgb[0], rgb[1], rgb[2], d as u8], clamped)
+}
+
+/// One texel as Babylon.js decodes RGBD (`fromRGBD`): rgb = pow(rgb, 2.2) / a.
+#[must_use]
+pub fn rgbd_decode(p: [u8; 4]) -> [f32; 3] {
+    let a = f64::from(p[3].max(1)) / 255.0;
+    std::array::from_fn(|k| ((f64::from(p[k]) / 255.0).powf(RGBD_GAMMA) / a) as f32)
+}
+
+/// Encodes `size` x `size` linear RGB texels (row 0 first) as an 8-bit RGBA PNG in
+/// RGBD. Returns the bytes and how many texels exceeded [`RGBD_MAX`].
+///
+/// # Errors
+/// [`Error::Encode`] if the encoder fails.
+pub fn encode_rgbd(size: u32, rows: impl Iterator<Item = [f32; 3]>) -> Result<(Vec<u8>, u64)> {
+    let mut data = Vec::with_capacity((size * size * 4) as usize);
+    let mut clamped = 0;
+    for t in rows {
+        let (p, c) = rgbd_encode(t);
+        clamped += u64::from(c);
+        data.extend_from_slice(&p);
+    }
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, size, size);
+        enc.set_color(png::ColorType::Rgba);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut w = enc
+            .write_header()
+            .map_err(|e| Error::encode("PNG", e.to_string()))?;
+        w.write_image_data(&data)
+            .map_err(|e| Error::encode("PNG", e.to_string()))?;
+        w.finish()
+            .map_err(|e| Error::encode("PNG", e.to_string()))?;
+    }
+    Ok((out, clamped))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// decode(encode(x)) is x within RGBD's 8-bit quantisation: half a step of the
+    /// gamma-encoded channel at the chosen D (plus the f32 rounding).
+    #[test]
+    fn rgbd_round_trip_within_quantisation() {
+        let mut worst = 0.0f64;
+        for k in 0..20_000u32 {
+            // Values from 1e-4 to 300 (log-spaced), three channels apart.
+            let v = |s: u32| {
+                10f32.powf(-4.0 + 6.5 * ((k * 7919 + s * 104_729) % 20_000) as f32 / 20_000.0)
+            };
+            let c = [v(0), v(1), v(2)];
+            let (p, clamped) = rgbd_encode(c);
+            let back = rgbd_decode(p);
+            assert_eq!(clamped, c.iter().any(|&x| x > RGBD_MAX));
+            let d = f64::from(p[3]) / 255.0;
+            for ch in 0..3 {
+                let x = f64::from(c[ch]).min(f64::from(RGBD_MAX));
+                let g = (x * d).powf(1.0 / RGBD_GAMMA).min(1.0);
+                // The largest linear error of half a gamma step around g, divided by D.
+                let hi = (g + 0.5 / 255.0).min(1.0).powf(RGBD_GAMMA);
+                let lo = (g - 0.5 / 255.0).max(0.0).powf(RGBD_GAMMA);
+                let bound = (hi - x * d).abs().max((x * d - lo).abs()) / d + 1e-6 * x;
+                let err = (f64::from(back[ch]) - x).abs();
+                assert!(err <= bound, "{c:?} ch {ch}: {err} > {bound} ({p:?})");
+                // The brightest channel of a texel >= 1 (D brings it to 128..255).
+                let max = c.iter().fold(0.0f32, |a, &b| a.max(b));
+                if c[ch] == max && (1.0..=RGBD_MAX).contains(&max) {
+                    worst = worst.max(err / x);
+                }
+            }
+        }
+        // ... keeps 2.2 * 0.5 / 255 / g relative, g >= (128 / 255)^(1 / 2.2): 0.6 %.
+        assert!(worst > 0.0 && worst < 0.006, "{worst}");
+        assert_eq!(rgbd_encode([0.0; 3]).0, [0, 0, 0, 255]);
+        assert_eq!(rgbd_encode([1.0, 0.5, 0.0]).0[3], 255);
+        assert_eq!(rgbd_encode([2.0, 0.0, 0.0]).0[3], 127);
+    }
+}

@@ -5,20 +5,26 @@
 use glam::DVec3;
 use std::f64::consts::PI;
 
+/// The normalisation constants of Y_0..Y_8 as the contract writes them (six digits).
+pub const SH9_NORM: [f64; 9] = [
+    0.282095, 0.488603, 0.488603, 0.488603, 1.092548, 1.092548, 0.315392, 1.092548, 0.546274,
+];
+
 /// Y_0..Y_8 at unit direction `d` (contract, "Diffuse irradiance").
 #[must_use]
 pub fn sh9_basis(d: DVec3) -> [f64; 9] {
     let (x, y, z) = (d.x, d.y, d.z);
+    let k = SH9_NORM;
     [
-        0.282095,
-        0.488603 * y,
-        0.488603 * z,
-        0.488603 * x,
-        1.092548 * x * y,
-        1.092548 * y * z,
-        0.315392 * (3.0 * z * z - 1.0),
-        1.092548 * x * z,
-        0.546274 * (x * x - y * y),
+        k[0],
+        k[1] * y,
+        k[2] * z,
+        k[3] * x,
+        k[4] * x * y,
+        k[5] * y * z,
+        k[6] * (3.0 * z * z - 1.0),
+        k[7] * x * z,
+        k[8] * (x * x - y * y),
     ]
 }
 

@@ -8,3 +8,4 @@ pub mod scene;
 pub mod settings;
 pub mod source;
 pub mod specular;
+pub mod target;

@@ -29,7 +29,7 @@
 
 use crate::io::scene::{Feature, Range, Scene, SceneMaterial};
 use crate::plan::settings::Output;
-use crate::plan::specular::{RoughnessMapping, SpecularPlan};
+use crate::plan::specular::SpecularPlan;
 use std::collections::BTreeSet;
 
 /// An LOD this close to a mip also reads its neighbours (f32 rounding in engines).
@@ -96,15 +96,10 @@ pub struct ScenePlan {
     pub materials: Vec<MaterialSummary>,
 }
 
-/// The fractional mip an engine reads for perceptual roughness `r`.
+/// The fractional mip an engine reads for perceptual roughness `r` in `plan`'s chain.
 #[must_use]
-pub fn lod(mapping: RoughnessMapping, r: f64, levels: usize) -> f64 {
-    let r = r.clamp(0.0, 1.0);
-    let s = match mapping {
-        RoughnessMapping::Linear => r,
-        RoughnessMapping::Filament => r * (2.0 - r),
-    };
-    s * (levels.saturating_sub(1)) as f64
+pub fn lod(plan: &SpecularPlan, r: f64) -> f64 {
+    plan.mapping.lod(r, plan.levels.len(), plan.levels[0].size)
 }
 
 /// The mips a roughness range reads with trilinear filtering.
@@ -112,8 +107,8 @@ pub fn lod(mapping: RoughnessMapping, r: f64, levels: usize) -> f64 {
 pub fn levels_for(plan: &SpecularPlan, r: Range) -> std::ops::RangeInclusive<usize> {
     let n = plan.levels.len();
     let last = n.saturating_sub(1);
-    let lo = (lod(plan.mapping, r.0, n) - LOD_EPSILON).floor().max(0.0) as usize;
-    let hi = (lod(plan.mapping, r.1, n) + LOD_EPSILON).ceil() as usize;
+    let lo = (lod(plan, r.0) - LOD_EPSILON).floor().max(0.0) as usize;
+    let hi = (lod(plan, r.1) + LOD_EPSILON).ceil() as usize;
     lo.min(last)..=hi.min(last)
 }
 
@@ -287,6 +282,7 @@ impl ScenePlan {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::plan::specular::RoughnessMapping;
 
     #[test]
     fn levels_take_trilinear_neighbours() {

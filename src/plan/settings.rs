@@ -5,6 +5,7 @@
 use crate::plan::fast::{FastKnobs, FastPlan, Preset};
 use crate::plan::lut::{LutPlan, LutVariant};
 use crate::plan::specular::{RoughnessMapping, SpecularPlan};
+use crate::plan::target::Target;
 use crate::texture::{CubeFormat, PixelFormat};
 use crate::{Error, Result};
 use std::collections::BTreeSet;
@@ -155,6 +156,8 @@ pub struct BakeOptions {
     pub quality: Quality,
     /// Replace NaN / Inf instead of failing.
     pub sanitize: bool,
+    /// The engines to write for (`--target`; `[Contract]`: today's files).
+    pub targets: Vec<Target>,
 }
 
 impl Default for BakeOptions {
@@ -168,6 +171,7 @@ impl Default for BakeOptions {
             outputs: Output::ALL.to_vec(),
             quality: Quality::Fast(Preset::Default),
             sanitize: false,
+            targets: vec![Target::Contract],
         }
     }
 }
@@ -200,6 +204,9 @@ pub struct BakeSettings {
     /// The specular mips that get the full integral (a scene-aware bake,
     /// `plan::scene`); the others get the cheap fill (`bake::compute`). `None`: all.
     pub exact_levels: Option<Vec<usize>>,
+    /// The engines to write for, in the given order without repeats (one: the files
+    /// go into the output folder; several: into `<folder>/<target>/`).
+    pub targets: Vec<Target>,
 }
 
 impl BakeSettings {
@@ -216,6 +223,15 @@ impl BakeSettings {
                 options.irradiance_size,
                 format!("must be 1..={max}"),
             ));
+        }
+        let mut targets: Vec<Target> = Vec::new();
+        for t in &options.targets {
+            if !targets.contains(t) {
+                targets.push(*t);
+            }
+        }
+        if targets.is_empty() {
+            return Err(Error::invalid("--target", "", "names no target"));
         }
         let outputs = OutputSet(options.outputs.iter().copied().collect());
         if outputs.0.is_empty() {
@@ -248,7 +264,41 @@ impl BakeSettings {
             fast,
             luts,
             exact_levels: None,
+            targets,
         })
+    }
+
+    /// These settings with the specular chain's roughness per mip `mapping` (a
+    /// target's, `plan::target`): the same sizes, quality and outputs.
+    ///
+    /// # Errors
+    /// As [`SpecularPlan::new`] (never for sizes these settings already passed).
+    pub fn with_mapping(&self, mapping: RoughnessMapping) -> Result<BakeSettings> {
+        let plan = SpecularPlan::new(self.face_size, self.min_face, mapping)?;
+        let fast = match (&self.fast, self.quality.knobs()) {
+            (Some(_), Some(knobs)) => Some(FastPlan::with_knobs(&plan, knobs)),
+            _ => None,
+        };
+        Ok(BakeSettings {
+            mapping,
+            plan,
+            fast,
+            ..self.clone()
+        })
+    }
+
+    /// The distinct roughness mappings of the targets, in target order: the bake runs
+    /// once per mapping.
+    #[must_use]
+    pub fn target_mappings(&self) -> Vec<RoughnessMapping> {
+        let mut v = Vec::new();
+        for t in &self.targets {
+            let m = t.mapping(self.mapping);
+            if !v.contains(&m) {
+                v.push(m);
+            }
+        }
+        v
     }
 
     /// Restricts the full integral to the specular mips `levels` (a scene-aware bake);
@@ -305,6 +355,12 @@ impl BakeSettings {
         ) + &self
             .exact_levels_list()
             .map_or_else(String::new, |l| format!(" exact-levels={l}"))
+            + &if self.targets == [Target::Contract] {
+                String::new()
+            } else {
+                let t: Vec<_> = self.targets.iter().map(|t| t.name()).collect();
+                format!(" targets={}", t.join(","))
+            }
     }
 
     /// Whether SH9 is computed (for `sh9.json` and for the manifests, which carry it).

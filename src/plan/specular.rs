@@ -10,6 +10,10 @@ use std::fmt;
 /// `--max-memory` before any work (`BakeSettings::memory_estimate`).
 pub const MAX_FACE: u32 = 2048;
 
+/// Babylon.js's `MINIMUMVARIANCE` (`Shaders/ShadersInclude/pbrHelperFunctions`:
+/// `convertRoughnessToAverageSlope(r) = square(r) + MINIMUMVARIANCE`, 0.0005).
+pub const BABYLON_MINIMUM_VARIANCE: f64 = 0.0005;
+
 /// How mip level m of M maps to perceptual roughness r.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -19,20 +23,49 @@ pub enum RoughnessMapping {
     Linear,
     /// Filament's fit: m / (M - 1) = r (2 - r), so r = 1 - sqrt(1 - m / (M - 1)).
     Filament,
+    /// Babylon.js's lookup inverted: lod = log2(S alphaG) (M - 1) / log2(S) with
+    /// alphaG = r^2 + 0.0005 and S the level-0 face, so level m >= 1 holds
+    /// r = sqrt(S^(m / (M - 1) - 1) - 0.0005); level 0 stays r = 0 (the box resample),
+    /// which Babylon reads for every r below level 1's (`plan::target`).
+    Babylon,
 }
 
 impl RoughnessMapping {
-    /// Perceptual roughness of level `m` of `levels`.
+    /// Perceptual roughness of level `m` of `levels` whose level 0 is `face` texels.
     #[must_use]
-    pub fn perceptual_roughness(self, m: u32, levels: u32) -> f64 {
-        if levels <= 1 {
+    pub fn perceptual_roughness(self, m: u32, levels: u32, face: u32) -> f64 {
+        if levels <= 1 || m == 0 {
             return 0.0;
         }
         let s = f64::from(m) / f64::from(levels - 1);
         match self {
             RoughnessMapping::Linear => s,
             RoughnessMapping::Filament => 1.0 - (1.0 - s).max(0.0).sqrt(),
+            RoughnessMapping::Babylon => {
+                let size = f64::from(face.max(2));
+                (size.powf(s - 1.0) - BABYLON_MINIMUM_VARIANCE)
+                    .max(0.0)
+                    .sqrt()
+            }
         }
+    }
+
+    /// The fractional mip an engine with this mapping reads for perceptual roughness
+    /// `r` in a chain of `levels` whose level 0 is `face` texels (clamped to the chain,
+    /// as the GPU clamps an explicit LOD).
+    #[must_use]
+    pub fn lod(self, r: f64, levels: usize, face: u32) -> f64 {
+        let r = r.clamp(0.0, 1.0);
+        let top = levels.saturating_sub(1) as f64;
+        let s = match self {
+            RoughnessMapping::Linear => r,
+            RoughnessMapping::Filament => r * (2.0 - r),
+            RoughnessMapping::Babylon => {
+                let size = f64::from(face.max(2));
+                1.0 + (r * r + BABYLON_MINIMUM_VARIANCE).log2() / size.log2()
+            }
+        };
+        (s * top).clamp(0.0, top)
     }
 
     /// Name for the command line and metadata.
@@ -41,6 +74,7 @@ impl RoughnessMapping {
         match self {
             RoughnessMapping::Linear => "linear",
             RoughnessMapping::Filament => "filament",
+            RoughnessMapping::Babylon => "babylon",
         }
     }
 
@@ -50,6 +84,9 @@ impl RoughnessMapping {
         match self {
             RoughnessMapping::Linear => "r = m / (M - 1), alpha = r^2",
             RoughnessMapping::Filament => "m / (M - 1) = r (2 - r), alpha = r^2",
+            RoughnessMapping::Babylon => {
+                "m / (M - 1) = 1 + log2(r^2 + 0.0005) / log2(size) for m >= 1, level 0 r = 0, alpha = r^2"
+            }
         }
     }
 }
@@ -107,7 +144,7 @@ impl SpecularPlan {
         let count = face_size.trailing_zeros() - min_face.trailing_zeros() + 1;
         let levels = (0..count)
             .map(|m| {
-                let r = mapping.perceptual_roughness(m, count);
+                let r = mapping.perceptual_roughness(m, count, face_size);
                 SpecularLevel {
                     size: face_size >> m,
                     perceptual_roughness: r,
@@ -146,8 +183,20 @@ mod tests {
     #[test]
     fn filament_mapping_inverts_its_fit() {
         for m in 0..5 {
-            let r = RoughnessMapping::Filament.perceptual_roughness(m, 5);
+            let r = RoughnessMapping::Filament.perceptual_roughness(m, 5, 256);
             assert!((r * (2.0 - r) - f64::from(m) / 4.0).abs() < 1e-12);
+        }
+        // Every mapping's lod inverts its levels' roughness (Babylon from level 1).
+        for mapping in [
+            RoughnessMapping::Linear,
+            RoughnessMapping::Filament,
+            RoughnessMapping::Babylon,
+        ] {
+            let p = SpecularPlan::new(256, 16, mapping).unwrap();
+            for (m, l) in p.levels.iter().enumerate().skip(1) {
+                let lod = mapping.lod(l.perceptual_roughness, 5, 256);
+                assert!((lod - m as f64).abs() < 1e-9, "{mapping} {m}: {lod}");
+            }
         }
         assert!(SpecularPlan::new(100, 16, RoughnessMapping::Linear).is_err());
         assert!(SpecularPlan::new(16, 32, RoughnessMapping::Linear).is_err());
