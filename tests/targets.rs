@@ -10,6 +10,8 @@ use iblbake::math::direction::direction_to_cube;
 use iblbake::plan::specular::RoughnessMapping;
 use std::path::{Path, PathBuf};
 
+mod x3dom;
+
 const SIZE: u32 = 32;
 const MIN_FACE: u32 = 4;
 
@@ -63,7 +65,11 @@ fn ktx_levels(path: &Path) -> Levels {
     let v = ktx_values(path);
     let mut out = Vec::new();
     let mut at = 0;
-    let mut n = SIZE as usize;
+    let bytes = std::fs::read(path).unwrap();
+    let mut n = ::ktx2::Reader::new(&bytes[..])
+        .unwrap()
+        .header()
+        .pixel_width as usize;
     while at < v.len() {
         let len = 6 * n * n * 4;
         out.push(
@@ -87,7 +93,7 @@ fn gpu_sample(levels: &Levels, d: DVec3, lod: f64) -> [f64; 3] {
     let m0 = lod.floor() as usize;
     let t = lod - lod.floor();
     let bil = |m: usize| {
-        let n = (SIZE as usize >> m).max(1);
+        let n = face_of(&levels[m]);
         let (face, a, b) = direction_to_cube(d);
         let x = ((a + 1.0) * 0.5 * n as f64 - 0.5).clamp(0.0, (n - 1) as f64);
         let y = ((b + 1.0) * 0.5 * n as f64 - 0.5).clamp(0.0, (n - 1) as f64);
@@ -109,10 +115,16 @@ fn gpu_sample(levels: &Levels, d: DVec3, lod: f64) -> [f64; 3] {
     std::array::from_fn(|c| a[c] * (1.0 - t) + b[c] * t)
 }
 
+/// The face size of one level of [`Levels`].
+fn face_of(level: &[[f64; 3]]) -> usize {
+    ((level.len() / 6) as f64).sqrt().round() as usize
+}
+
 /// The contract's value at (d, r): its cube sampled at d, at the LOD its recorded
 /// mapping gives r (docs/conventions.md, "Specular cube").
 fn contract_at(levels: &Levels, mapping: RoughnessMapping, d: DVec3, r: f64) -> [f64; 3] {
-    gpu_sample(levels, d, mapping.lod(r, levels.len(), SIZE))
+    let face = face_of(&levels[0]) as u32;
+    gpu_sample(levels, d, mapping.lod(r, levels.len(), face))
 }
 
 /// Directions spread over the sphere (a Fibonacci spiral) and roughnesses 0..1.
@@ -156,6 +168,19 @@ fn bakes() -> &'static PathBuf {
         );
         bake(&p, &dir.join("linear"), &[]);
         bake(&p, &dir.join("filament"), &["--roughness-map", "filament"]);
+        // X3DOM's seven-level chain needs a 64 face: the target and the contract at it.
+        for (out, extra) in [
+            ("x3dom", &["--target", "x3dom"][..]),
+            ("x3dom-contract", &["--min-face", "1"][..]),
+            ("x3dom-short", &[][..]),
+        ] {
+            let o = dir.join(out);
+            let mut args = vec!["bake", p.to_str().unwrap(), "-o", o.to_str().unwrap()];
+            args.extend_from_slice(&["--size", "64", "--quality", "draft"]);
+            args.extend_from_slice(extra);
+            let r = iblbake(&args, Path::new(env!("CARGO_MANIFEST_DIR")));
+            assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        }
         // f32, so that the RGBD check below quantises the very values the target did.
         bake(
             &p,

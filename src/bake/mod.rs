@@ -206,11 +206,11 @@ pub fn run(job: &BakeJob<'_>, events: &dyn Fn(Event<'_>)) -> Result<BakeRun> {
     };
     // The bake runs once per distinct roughness mapping of the targets; each target
     // transforms and encodes the products of its mapping (`bake::target`).
-    let mut baked: Vec<(crate::plan::specular::RoughnessMapping, BakeProducts)> = Vec::new();
-    for mapping in settings.target_mappings() {
-        let s = settings.with_mapping(mapping)?;
+    let mut baked = Vec::new();
+    for chain in settings.target_chains()? {
+        let s = settings.with_chain(chain.0, chain.1)?;
         baked.push((
-            mapping,
+            chain,
             compute::compute(&equirect, &s, backend, &luts, &mut clock)?,
         ));
     }
@@ -220,11 +220,11 @@ pub fn run(job: &BakeJob<'_>, events: &dyn Fn(Event<'_>)) -> Result<BakeRun> {
     let mut files = Vec::new();
     let mut warnings = Vec::new();
     for &target in &settings.targets {
-        let mapping = target.mapping(settings.mapping);
-        let Some((_, products)) = baked.iter().find(|(m, _)| *m == mapping) else {
+        let chain = settings.target_chain(target)?;
+        let Some((_, products)) = baked.iter().find(|(c, _)| *c == chain) else {
             continue;
         };
-        let mut s = settings.with_mapping(mapping)?;
+        let mut s = settings.with_chain(chain.0, chain.1)?;
         s.targets = vec![target];
         let dir = if single {
             set.path().to_path_buf()

@@ -43,8 +43,32 @@ const DDSCAPS2_CUBEMAP_ALL_FACES: u32 = 0x200 | 0x400 | 0x800 | 0x1000 | 0x2000 
 const D3D10_RESOURCE_DIMENSION_TEXTURE2D: u32 = 3;
 const DDS_RESOURCE_MISC_TEXTURECUBE: u32 = 0x4;
 
+/// The legacy (Direct3D 9) FourCC of a cube pixel format, for readers without the DX10
+/// header: `D3DFMT_A16B16G16R16F` = 113, `D3DFMT_A32B32G32R32F` = 116 (X3DOM 1.8.3's
+/// `DDSLoader._readFormat` accepts these, FourCC "q" and "t", and returns false for
+/// "DX10").
+#[must_use]
+pub fn d3d9_fourcc(format: PixelFormat) -> Option<u32> {
+    match format {
+        PixelFormat::Rgba16f => Some(113),
+        PixelFormat::Rgba32f => Some(116),
+        _ => None,
+    }
+}
+
+/// Which header a DDS file carries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DdsHeader {
+    /// `DX10` FourCC and the `DDS_HEADER_DXT10` extension (every format of
+    /// [`dxgi_format`]).
+    Dx10,
+    /// The Direct3D 9 FourCC alone ([`d3d9_fourcc`]: RGBA16F, RGBA32F).
+    D3d9,
+}
+
 /// Encodes a cube of face `size` whose level `m` (face `size >> m`) holds its six faces
-/// one after another, each row-major, 4 floats per texel (as `KtxTexture` levels).
+/// one after another, each row-major, 4 floats per texel (as `KtxTexture` levels),
+/// with the DX10 header.
 ///
 /// # Errors
 /// [`Error::Encode`] for a format DDS cubes are not written in, or levels whose sizes do
@@ -54,8 +78,24 @@ pub fn encode_cube(
     size: u32,
     levels: &[Vec<f32>],
 ) -> Result<(Vec<u8>, EncodeReport)> {
-    let dxgi = dxgi_format(format)
-        .ok_or_else(|| Error::encode("DDS", format!("no cube in {}", format.name())))?;
+    encode_cube_with(format, size, levels, DdsHeader::Dx10)
+}
+
+/// [`encode_cube`] with the header `header`.
+///
+/// # Errors
+/// As [`encode_cube`]; also a format the legacy header cannot name.
+pub fn encode_cube_with(
+    format: PixelFormat,
+    size: u32,
+    levels: &[Vec<f32>],
+    header: DdsHeader,
+) -> Result<(Vec<u8>, EncodeReport)> {
+    let code = match header {
+        DdsHeader::Dx10 => dxgi_format(format),
+        DdsHeader::D3d9 => d3d9_fourcc(format),
+    }
+    .ok_or_else(|| Error::encode("DDS", format!("no cube in {}", format.name())))?;
     if size == 0 || levels.is_empty() || levels.len() > 1 + size.ilog2() as usize {
         return Err(Error::encode("DDS", "a cube needs 1..=log2(size)+1 levels"));
     }
@@ -90,7 +130,10 @@ pub fn encode_cube(
     // DDS_PIXELFORMAT: FourCC DX10, the format is in the extension header.
     put(32);
     put(DDPF_FOURCC);
-    put(u32::from_le_bytes(*b"DX10"));
+    put(match header {
+        DdsHeader::Dx10 => u32::from_le_bytes(*b"DX10"),
+        DdsHeader::D3d9 => code,
+    });
     for _ in 0..5 {
         put(0);
     }
@@ -99,13 +142,15 @@ pub fn encode_cube(
     put(0);
     put(0);
     put(0);
-    // DDS_HEADER_DXT10
-    put(dxgi);
-    put(D3D10_RESOURCE_DIMENSION_TEXTURE2D);
-    put(DDS_RESOURCE_MISC_TEXTURECUBE);
-    put(1); // one cube
-    put(0); // alpha mode unknown
-            // Face-major, then mips.
+    if header == DdsHeader::Dx10 {
+        // DDS_HEADER_DXT10
+        put(code);
+        put(D3D10_RESOURCE_DIMENSION_TEXTURE2D);
+        put(DDS_RESOURCE_MISC_TEXTURECUBE);
+        put(1); // one cube
+        put(0); // alpha mode unknown
+    }
+    // Face-major, then mips.
     for face in 0..6 {
         for (m, bytes) in encoded.iter().enumerate() {
             let n = (size >> m).max(1) as usize;

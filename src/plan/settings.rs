@@ -233,6 +233,9 @@ impl BakeSettings {
         if targets.is_empty() {
             return Err(Error::invalid("--target", "", "names no target"));
         }
+        for t in &targets {
+            t.min_face(options.size, options.min_face)?;
+        }
         let outputs = OutputSet(options.outputs.iter().copied().collect());
         if outputs.0.is_empty() {
             return Err(Error::invalid("--outputs", "", "names no output"));
@@ -274,31 +277,53 @@ impl BakeSettings {
     /// # Errors
     /// As [`SpecularPlan::new`] (never for sizes these settings already passed).
     pub fn with_mapping(&self, mapping: RoughnessMapping) -> Result<BakeSettings> {
-        let plan = SpecularPlan::new(self.face_size, self.min_face, mapping)?;
+        self.with_chain(mapping, self.min_face)
+    }
+
+    /// These settings with a specular chain of `mapping` down to `min_face`.
+    ///
+    /// # Errors
+    /// As [`SpecularPlan::new`].
+    pub fn with_chain(&self, mapping: RoughnessMapping, min_face: u32) -> Result<BakeSettings> {
+        let plan = SpecularPlan::new(self.face_size, min_face, mapping)?;
         let fast = match (&self.fast, self.quality.knobs()) {
             (Some(_), Some(knobs)) => Some(FastPlan::with_knobs(&plan, knobs)),
             _ => None,
         };
         Ok(BakeSettings {
             mapping,
+            min_face,
             plan,
             fast,
             ..self.clone()
         })
     }
 
-    /// The distinct roughness mappings of the targets, in target order: the bake runs
-    /// once per mapping.
-    #[must_use]
-    pub fn target_mappings(&self) -> Vec<RoughnessMapping> {
+    /// The specular chain (mapping, smallest face) `target` reads.
+    ///
+    /// # Errors
+    /// [`Target::min_face`]'s.
+    pub fn target_chain(&self, target: Target) -> Result<(RoughnessMapping, u32)> {
+        Ok((
+            target.mapping(self.mapping),
+            target.min_face(self.face_size, self.min_face)?,
+        ))
+    }
+
+    /// The distinct chains of the targets, in target order: the bake runs once per
+    /// chain.
+    ///
+    /// # Errors
+    /// [`Target::min_face`]'s.
+    pub fn target_chains(&self) -> Result<Vec<(RoughnessMapping, u32)>> {
         let mut v = Vec::new();
-        for t in &self.targets {
-            let m = t.mapping(self.mapping);
-            if !v.contains(&m) {
-                v.push(m);
+        for &t in &self.targets {
+            let c = self.target_chain(t)?;
+            if !v.contains(&c) {
+                v.push(c);
             }
         }
-        v
+        Ok(v)
     }
 
     /// Restricts the full integral to the specular mips `levels` (a scene-aware bake);

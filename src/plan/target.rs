@@ -23,6 +23,9 @@ pub enum Target {
     Three,
     /// Babylon.js (9.x): glTF 2.0 `EXT_lights_image_based`, RGBD PNG faces, SH x pi.
     Babylon,
+    /// X3DOM 1.8.3: the paper's `PhysicalEnvironmentLight` with Direct3D 9 DDS cubes
+    /// and a seven-level chain.
+    X3dom,
 }
 
 impl Target {
@@ -33,6 +36,7 @@ impl Target {
             Target::Contract => "contract",
             Target::Three => "three",
             Target::Babylon => "babylon",
+            Target::X3dom => "x3dom",
         }
     }
 
@@ -52,6 +56,7 @@ impl Target {
     pub fn mapping(self, user: RoughnessMapping) -> RoughnessMapping {
         match self {
             Target::Contract => user,
+            Target::X3dom => RoughnessMapping::Linear,
             Target::Three => RoughnessMapping::Filament,
             Target::Babylon => RoughnessMapping::Babylon,
         }
@@ -71,7 +76,12 @@ impl Target {
     #[must_use]
     pub fn mirror(self) -> Option<Axis> {
         match self {
-            Target::Contract => None,
+            // X3DOM 1.8.3 samples at the world reflection vector (`R = reflect(-V, N)`,
+            // `N = (mat_vi * vec4(normal, 0.0)).rgb`, in its PBR fragment shader) and
+            // uploads the DDS faces +X..-Z to TEXTURE_CUBE_MAP_POSITIVE_X.. in order
+            // (`DDSLoader`: `targets.push(34069)` ..., `tryDDSLoading`: `texImage2D`
+            // per face and mip, rows as stored): the contract's orientation.
+            Target::Contract | Target::X3dom => None,
             Target::Three | Target::Babylon => Some(Axis::X),
         }
     }
@@ -84,12 +94,35 @@ impl Target {
     /// `texSubImage2D` only when its format is `RGBAFormat` (`WebGLTextures.js`,
     /// `uploadCubeTexture`: any other format goes to `compressedTexSubImage2D`), so its
     /// cubes are RGBA16F, or RGBA32F when asked for; the packed formats become RGBA16F.
+    /// X3DOM 1.8.3's `DDSLoader._readFormat` reads float cubes only as FourCC 113
+    /// (RGBA16F) or 116 (RGBA32F): the same rule.
     #[must_use]
     pub fn cube_format(self, user: PixelFormat) -> PixelFormat {
         match (self, user) {
-            (Target::Three, PixelFormat::Rgba32f) => PixelFormat::Rgba32f,
-            (Target::Three, _) => PixelFormat::Rgba16f,
+            (Target::Three | Target::X3dom, PixelFormat::Rgba32f) => PixelFormat::Rgba32f,
+            (Target::Three | Target::X3dom, _) => PixelFormat::Rgba16f,
             _ => user,
+        }
+    }
+
+    /// The smallest specular face for a level-0 face `face` (`user`: `--min-face`).
+    ///
+    /// X3DOM 1.8.3's PBR fragment shader reads `float lod = roughness * 6.0;` then
+    /// `textureCubeLodEXT(specularEnvironmentMap, R, lod)`: a fixed seven-level chain,
+    /// so its smallest face is `face >> 6` (`--size` >= 64).
+    ///
+    /// # Errors
+    /// [`crate::Error::InvalidParameter`] naming `--size` when the chain cannot have
+    /// the engine's level count.
+    pub fn min_face(self, face: u32, user: u32) -> crate::Result<u32> {
+        match self {
+            Target::X3dom if face < 64 => Err(crate::Error::invalid(
+                "--size",
+                face,
+                "the x3dom target needs at least 64 (X3DOM reads lod = 6 r: seven mips)",
+            )),
+            Target::X3dom => Ok(face >> 6),
+            _ => Ok(user),
         }
     }
 }

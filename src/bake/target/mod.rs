@@ -4,6 +4,7 @@
 
 pub mod babylon;
 pub mod three;
+pub mod x3dom;
 
 use crate::bake::compute::BakeProducts;
 use crate::bake::write::WrittenFile;
@@ -64,6 +65,7 @@ pub fn write_target(
         }
         Target::Three => three::write(dir, products, settings, backend, source_hash),
         Target::Babylon => babylon::write(dir, products, settings),
+        Target::X3dom => x3dom::write(dir, products, settings),
     }
 }
 
