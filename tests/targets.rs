@@ -164,7 +164,7 @@ fn bakes() -> &'static PathBuf {
         bake(
             &p,
             &dir.join("all"),
-            &["--target", "contract,three,babylon"],
+            &["--target", "contract,three,babylon,bevy"],
         );
         bake(&p, &dir.join("linear"), &[]);
         bake(&p, &dir.join("filament"), &["--roughness-map", "filament"]);
@@ -492,7 +492,7 @@ fn contract_target_is_unchanged_and_sets_list_every_file() {
             "--quality",
             "draft",
             "--target",
-            "contract,three,babylon",
+            "contract,three,babylon,bevy",
             "--incremental",
             "--json",
         ],
@@ -530,4 +530,42 @@ fn unknown_target_is_one_line_listing_the_valid_ones() {
         err.contains("unreal") && err.contains("contract, three, babylon"),
         "{err}"
     );
+}
+
+/// Bevy's lookups (`bevy_pbr` `environment_map.wgsl`, bevyengine/bevy 0217952,
+/// single-probe `compute_radiances`): `radiance_level = perceptual_roughness *
+/// f32(smallest_specular_mip_level_for_view)` (the level count - 1), then
+/// "Cube maps are left-handed so we negate the z coordinate. radiance_sample_dir.z =
+/// -radiance_sample_dir.z;" before `textureSampleLevel`; the irradiance the same at N,
+/// level 0. (The transform is the identity without a rotation.)
+fn bevy_sample(levels: &Levels, d: DVec3, r: f64) -> [f64; 3] {
+    let top = (levels.len() - 1) as f64;
+    gpu_sample(levels, DVec3::new(d.x, d.y, -d.z), r * top)
+}
+
+#[test]
+fn bevy_samples_the_contract() {
+    let dir = bakes();
+    let spec = ktx_levels(&dir.join("all/bevy/specular.ktx2"));
+    let contract = ktx_levels(&dir.join("linear/specular.ktx2"));
+    let err = worst(
+        |d, r| bevy_sample(&spec, d, r),
+        |d, r| contract_at(&contract, RoughnessMapping::Linear, d, r),
+    );
+    assert!(err < 1e-9, "Bevy lookup against the contract: {err}");
+    let plain = worst(
+        |d, r| bevy_sample(&contract, d, r),
+        |d, r| contract_at(&contract, RoughnessMapping::Linear, d, r),
+    );
+    assert!(
+        plain > 0.2,
+        "an unmirrored cube passes Bevy's lookup: {plain}"
+    );
+    let diffuse = ktx_levels(&dir.join("all/bevy/diffuse.ktx2"));
+    let irr = ktx_levels(&dir.join("linear/irradiance.ktx2"));
+    let err = worst(
+        |d, _| bevy_sample(&diffuse, d, 0.0),
+        |d, _| gpu_sample(&irr, d, 0.0),
+    );
+    assert!(err < 1e-9, "Bevy irradiance against the contract: {err}");
 }

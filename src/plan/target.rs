@@ -26,6 +26,9 @@ pub enum Target {
     /// X3DOM 1.8.3: the paper's `PhysicalEnvironmentLight` with Direct3D 9 DDS cubes
     /// and a seven-level chain.
     X3dom,
+    /// Bevy (`bevy_pbr` `environment_map.wgsl`): KTX2 cubes mirrored in z, linear
+    /// mapping, the irradiance cube as `diffuse_map`.
+    Bevy,
 }
 
 impl Target {
@@ -37,6 +40,7 @@ impl Target {
             Target::Three => "three",
             Target::Babylon => "babylon",
             Target::X3dom => "x3dom",
+            Target::Bevy => "bevy",
         }
     }
 
@@ -56,7 +60,9 @@ impl Target {
     pub fn mapping(self, user: RoughnessMapping) -> RoughnessMapping {
         match self {
             Target::Contract => user,
-            Target::X3dom => RoughnessMapping::Linear,
+            // Bevy `environment_map.wgsl` (bevyengine/bevy 0217952):
+            // `radiance_level = perceptual_roughness * f32(textureNumLevels(..) - 1u)`.
+            Target::X3dom | Target::Bevy => RoughnessMapping::Linear,
             Target::Three => RoughnessMapping::Filament,
             Target::Babylon => RoughnessMapping::Babylon,
         }
@@ -83,6 +89,10 @@ impl Target {
             // per face and mip, rows as stored): the contract's orientation.
             Target::Contract | Target::X3dom => None,
             Target::Three | Target::Babylon => Some(Axis::X),
+            // Bevy `environment_map.wgsl` (`compute_cubemap_sample_dir` and the
+            // single-probe `compute_radiances`): "Cube maps are left-handed so we negate
+            // the z coordinate", for the specular and the irradiance lookups.
+            Target::Bevy => Some(Axis::Z),
         }
     }
 }

@@ -3,6 +3,7 @@
 //! engine loads. The contract target is `bake::write::write_bake`, unchanged.
 
 pub mod babylon;
+pub mod bevy;
 pub mod three;
 pub mod x3dom;
 
@@ -66,6 +67,7 @@ pub fn write_target(
         Target::Three => three::write(dir, products, settings, backend, source_hash),
         Target::Babylon => babylon::write(dir, products, settings),
         Target::X3dom => x3dom::write(dir, products, settings),
+        Target::Bevy => bevy::write(dir, products, settings, backend, source_hash),
     }
 }
 
