@@ -55,7 +55,7 @@ pub enum Command {
         #[arg(long, value_enum, default_value_t = CubeFormat::Rgba16f)]
         format: CubeFormat,
         /// The engines to write for, comma-separated: contract (the files of
-        /// docs/conventions.md), three, babylon, x3dom, bevy. One target writes into OUTPUT, several
+        /// docs/conventions.md), three, babylon, x3dom, bevy, filament. One target writes into OUTPUT, several
         /// into OUTPUT/<target>/ (docs/conventions.md, "Targets").
         #[arg(
             long = "target",

@@ -6,6 +6,7 @@ pub mod atomic;
 pub mod dds;
 pub mod exr;
 pub mod hdr;
+pub mod ktx1;
 pub mod ktx2;
 pub mod limits;
 pub mod output_set;

@@ -29,6 +29,9 @@ pub enum Target {
     /// Bevy (`bevy_pbr` `environment_map.wgsl`): KTX2 cubes mirrored in z, linear
     /// mapping, the irradiance cube as `diffuse_map`.
     Bevy,
+    /// Filament (google/filament, cmgen's output as `ktxreader` loads it): a KTX1 IBL
+    /// cube at Filament's mapping, unmirrored, and its pre-scaled SH.
+    Filament,
 }
 
 impl Target {
@@ -41,6 +44,7 @@ impl Target {
             Target::Babylon => "babylon",
             Target::X3dom => "x3dom",
             Target::Bevy => "bevy",
+            Target::Filament => "filament",
         }
     }
 
@@ -63,7 +67,11 @@ impl Target {
             // Bevy `environment_map.wgsl` (bevyengine/bevy 0217952):
             // `radiance_level = perceptual_roughness * f32(textureNumLevels(..) - 1u)`.
             Target::X3dom | Target::Bevy => RoughnessMapping::Linear,
-            Target::Three => RoughnessMapping::Filament,
+            // Filament `shaders/src/light_indirect.fs`: `perceptualRoughnessToLod(r) =
+            // frameUniforms.iblRoughnessOneLevel * r * (2.0 - r)`, with
+            // `iblRoughnessOneLevel = ibl.getLevelCount() - 1`
+            // (`ColorPassDescriptorSet::prepareAmbientLight`).
+            Target::Three | Target::Filament => RoughnessMapping::Filament,
             Target::Babylon => RoughnessMapping::Babylon,
         }
     }
@@ -88,6 +96,15 @@ impl Target {
             // (`DDSLoader`: `targets.push(34069)` ..., `tryDDSLoading`: `texImage2D`
             // per face and mip, rows as stored): the contract's orientation.
             Target::Contract | Target::X3dom => None,
+            // Filament `light_indirect.fs`: `textureLod(light_iblSpecular, r, lod)` at the
+            // world reflection vector and `Irradiance_SphericalHarmonics(n)` at the world
+            // normal, no transform; cmgen's `Cubemap::getDirectionFor` (+X: (1, cy, -cx),
+            // +Y: (cx, 1, -cy), +Z: (cx, cy, 1), row 0 at the top) is the GL/Vulkan face
+            // rule and `exportKtxFaces` writes PX, NX, PY, NY, PZ, NZ. cmgen's default
+            // mirror (`mirrorCubemap`: dst(N) = src(-N.x, N.y, N.z), `--no-mirror` skips
+            // it) is applied to its input image before anything is computed, not by the
+            // engine: a cube already in the world frame is written as is.
+            Target::Filament => None,
             Target::Three | Target::Babylon => Some(Axis::X),
             // Bevy `environment_map.wgsl` (`compute_cubemap_sample_dir` and the
             // single-probe `compute_radiances`): "Cube maps are left-handed so we negate
@@ -111,6 +128,9 @@ impl Target {
         match (self, user) {
             (Target::Three | Target::X3dom, PixelFormat::Rgba32f) => PixelFormat::Rgba32f,
             (Target::Three | Target::X3dom, _) => PixelFormat::Rgba16f,
+            // Filament's `Ktx1Reader` has no uncompressed path for RGB9E5
+            // (`toPixelDataType`): R11F_G11F_B10F (cmgen's format), RGBA16F, RGBA32F.
+            (Target::Filament, PixelFormat::Rgb9e5) => PixelFormat::Rgba16f,
             _ => user,
         }
     }
@@ -198,4 +218,23 @@ pub fn babylon_sh(sh: &[[f64; 3]; 9]) -> [[f64; 3]; 9] {
         let f = PI * crate::math::sh::SH9_NORM[i] / k[i] * ODD_IN_X[i];
         sh[i].map(|c| c * f)
     })
+}
+
+/// Filament's `iblSH` (the KTX1 `sh` value, cmgen's `--sh-shader` form) from the
+/// contract's `sh`.
+///
+/// cmgen (`tools/cmgen/src/cmgen.cpp` `sphericalHarmonics`): `computeSH(.., 3, true)`
+/// gives the irradiance coefficients `K_k * A_l * Integral L P_k` (`CubemapSH.cpp`:
+/// `computeTruncatedCosSh` = pi, 2 pi / 3, pi / 4, no 1/pi), then
+/// `preprocessSHForShader` multiplies each by its basis constant (with the
+/// Condon-Shortley signs: minus on l1 m-1, l1 m1, l2 m-1, l2 m1) and by 1/pi ("we
+/// include the lambertian diffuse BRDF 1/pi"). The shader sums `iblSH[k] * p_k(n)`
+/// (`Irradiance_SphericalHarmonics`, p = 1, y, z, x, yx, yz, 3z^2 - 1, zx, x^2 - y^2:
+/// the contract's order) and uses it as is: `Fd = diffuseColor * diffuseIrradiance *
+/// (1 - E) * diffuseBRDF` ("Fd_Lambert() is baked in the SH"). That sum is E(n) / pi,
+/// the contract's I(n) = sum c_k N_k p_k(n), so `iblSH[k] = c_k * N_k` (the basis
+/// signs enter twice and cancel), N_k the contract's six-digit constants.
+#[must_use]
+pub fn filament_sh(sh: &[[f64; 3]; 9]) -> [[f64; 3]; 9] {
+    std::array::from_fn(|k| sh[k].map(|c| c * crate::math::sh::SH9_NORM[k]))
 }
