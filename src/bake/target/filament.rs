@@ -11,6 +11,7 @@
 //! default, `IBL_DEFAULT_MIN_LOD_SIZE`, is 16; Filament reads any level count).
 
 use crate::bake::compute::BakeProducts;
+use crate::bake::target::engine_chain;
 use crate::bake::write::{write_file, WrittenFile};
 use crate::io::ktx1::{encode, Ktx1Texture};
 use crate::plan::settings::BakeSettings;
@@ -91,6 +92,8 @@ pub fn write(
         ));
     };
     let f_sh = filament_sh(sh);
+    // The identity (Target::mirror is None), kept so the decision stays in plan::target.
+    let chain = engine_chain(Target::Filament, &products.specular);
     let mut warnings = Vec::new();
     let mut files = Vec::new();
     let meta = BTreeMap::from([
@@ -98,8 +101,8 @@ pub fn write(
         ("sh".to_string(), ktx_sh_value(&f_sh)),
     ]);
     for (name, levels, meta) in [
-        (IBL, &products.specular[..], meta),
-        (SKYBOX, &products.specular[..1], BTreeMap::new()),
+        (IBL, &chain[..], meta),
+        (SKYBOX, &chain[..1], BTreeMap::new()),
     ] {
         let (bytes, report) = encode(&cube(levels, settings, meta))?;
         if report.clamped_high > 0 {
