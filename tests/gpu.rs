@@ -15,11 +15,11 @@ use iblbake::texture::{Cubemap, Equirect};
 use std::sync::OnceLock;
 
 /// The CPU backend, for the CPU halves.
-static CPU: Backend = Backend::Cpu;
+pub(crate) static CPU: Backend = Backend::Cpu;
 
 /// The GPU backend as the library's policy opens it for `--backend gpu`, or `None`
 /// after a loud SKIPPED (a failure when required).
-fn gpu_or_skip(test: &str) -> Option<&'static Backend> {
+pub(crate) fn gpu_or_skip(test: &str) -> Option<&'static Backend> {
     static GPU: OnceLock<Result<Backend, String>> = OnceLock::new();
     let opened = GPU.get_or_init(|| {
         iblbake::backend::select(BackendChoice::Gpu, Quality::Fast(Preset::Default))
@@ -57,7 +57,7 @@ macro_rules! backend_test {
     };
 }
 
-fn probe_from(w: u32, h: u32, f: impl Fn(glam::DVec3) -> [f32; 3]) -> Equirect {
+pub(crate) fn probe_from(w: u32, h: u32, f: impl Fn(glam::DVec3) -> [f32; 3]) -> Equirect {
     Equirect {
         width: w,
         height: h,
@@ -338,6 +338,14 @@ fn every_shader_validates_and_its_structs_match_the_rust_ones() {
             "resample" => {
                 use iblbake::backend::gpu::resample;
                 assert_eq!(size_of("Params"), std::mem::size_of::<resample::Params>());
+            }
+            "charlie" => {
+                use iblbake::backend::gpu::charlie;
+                assert_eq!(size_of("Params"), std::mem::size_of::<charlie::Params>());
+                assert_eq!(
+                    size_of("Texel"),
+                    std::mem::size_of::<iblbake::backend::gpu::specular::GpuTexel>()
+                );
             }
             _ => panic!("{stage}: no struct check"),
         }

@@ -539,6 +539,9 @@ fn skip_is_never_wrong(dir: &Path, probe: &Path, scene: &Path, mapping: Roughnes
         ];
         if with_scene {
             args.extend(["--scene", scene.to_str().unwrap()]);
+        } else {
+            // The full bake, with the Charlie cube (not in the default set).
+            args.extend(["--outputs", "specular,irradiance,sh,lut,manifest,charlie"]);
         }
         let o = iblbake(&args, dir);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -585,7 +588,53 @@ fn skip_is_never_wrong(dir: &Path, probe: &Path, scene: &Path, mapping: Roughnes
         }
     }
     assert!(samples > 1000);
-    full != aware
+    let mut differs = full != aware;
+    // The Charlie cube, over every sheen range.
+    let sheen: Vec<Range> = s
+        .materials
+        .iter()
+        .filter(|m| !m.features.contains(&iblbake::io::scene::Feature::Unlit))
+        .filter_map(|m| m.sheen_roughness)
+        .collect();
+    let aware_charlie = dir.join("aware/charlie.ktx2");
+    assert_eq!(aware_charlie.exists(), !sheen.is_empty(), "charlie.ktx2");
+    assert_eq!(
+        dir.join("aware/brdf_charlie.png").exists(),
+        !sheen.is_empty()
+    );
+    if !sheen.is_empty() {
+        let (full_c, _) = levels(&dir.join("full/charlie.ktx2"));
+        let (aware_c, bytes) = levels(&aware_charlie);
+        assert_eq!(
+            full_c.len(),
+            aware_c.len(),
+            "the Charlie chain keeps its length"
+        );
+        assert!(bytes.windows(20).any(|w| w == b"iblbake.exactLevels\0"));
+        let mut n = 0usize;
+        for r in &sheen {
+            for k in 0..=256 {
+                let rough = r.0 + (r.1 - r.0) * f64::from(k) / 256.0;
+                for d in dirs.iter().step_by(7) {
+                    let a = trilinear(&aware_c, 64, mapping, rough, *d);
+                    let b = trilinear(&full_c, 64, mapping, rough, *d);
+                    assert_eq!(
+                        a, b,
+                        "charlie: sheen roughness {rough} direction {d} differs"
+                    );
+                    n += 1;
+                }
+            }
+        }
+        assert!(n > 1000);
+        differs |= full_c != aware_c;
+        let manifest = std::fs::read_to_string(dir.join("aware/ibl.gltf.json")).unwrap();
+        assert!(
+            manifest.contains("\"sheenCharlie\"") && manifest.contains("charlie.ktx2"),
+            "{manifest}"
+        );
+    }
+    differs
 }
 
 fn sample_probe(dir: &Path) -> PathBuf {
@@ -629,6 +678,11 @@ fn skipping_is_never_wrong_on_synthetic_scenes() {
             "coat.gltf",
             json!([{"pbrMetallicRoughness": {"metallicFactor": 1.0, "roughnessFactor": 0.9},
             "extensions": {"KHR_materials_clearcoat": {"clearcoatFactor": 1.0, "clearcoatRoughnessFactor": 0.1}}}]),
+        ),
+        (
+            "sheen.gltf",
+            json!([{"pbrMetallicRoughness": {"metallicFactor": 1.0, "roughnessFactor": 0.2},
+            "extensions": {"KHR_materials_sheen": {"sheenColorFactor": [1.0, 1.0, 1.0], "sheenRoughnessFactor": 0.8}}}]),
         ),
         (
             "textured.gltf",

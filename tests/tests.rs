@@ -4,6 +4,7 @@ mod util;
 
 mod bake;
 mod batch;
+mod charlie;
 mod cli;
 mod corpus;
 mod faults;

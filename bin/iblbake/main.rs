@@ -91,7 +91,7 @@ fn run(cli: Cli) -> Result<()> {
                 irradiance_size,
                 roughness_map,
                 format,
-                outputs: outputs.clone().unwrap_or_else(|| Output::ALL.to_vec()),
+                outputs: outputs.clone().unwrap_or_else(|| Output::DEFAULT.to_vec()),
                 quality: quality.into(),
                 sanitize,
             };
@@ -119,9 +119,6 @@ fn run(cli: Cli) -> Result<()> {
                         }
                         return Ok(());
                     };
-                    if sb.plan.sheen.is_some() {
-                        say("iblbake: warning: the scene has sheen: the Charlie cube and Charlie LUT its plan lists are not baked yet\n");
-                    }
                     (settings, sb.inputs)
                 }
             };
@@ -307,7 +304,12 @@ fn plan_text(p: &ScenePlan) -> String {
     }
     let _ = writeln!(o, "irradiance: {}\nsh:         {}", p.irradiance, p.sh);
     if let Some(s) = &p.sheen {
-        let _ = writeln!(o, "sheen:      charlie cube, roughness {}", r(s.roughness));
+        let _ = writeln!(
+            o,
+            "sheen:      charlie.ktx2 (Charlie cube), roughness {}, exact levels {:?}; brdf_charlie.png (Charlie LUT)",
+            r(s.roughness),
+            s.exact_levels
+        );
     }
     let _ = writeln!(o, "luts:       {}", p.luts.join(", "));
     for s in &p.skipped {

@@ -7,6 +7,7 @@ pub mod cpu;
 #[cfg(feature = "gpu")]
 pub mod gpu;
 
+use crate::plan::charlie::CharlieLevel;
 use crate::plan::fast::{AreaRule, FastLevel, FastPlan};
 use crate::plan::lut::LutPlan;
 use crate::plan::settings::Quality;
@@ -236,6 +237,31 @@ impl Backend {
             #[cfg(feature = "gpu")]
             Backend::Gpu(ctx) => {
                 gpu::specular::prefilter_level(ctx, src.resident()?, src.pyramid, level, fast)
+            }
+        }
+    }
+
+    /// One mip of the Charlie (sheen) cube (`plan::charlie`): mips >= 1 from the
+    /// sources, mip 0 (the ring limit) from `top`, the specular chain's level 0.
+    ///
+    /// # Errors
+    /// [`Error::Gpu`] if the device fails or a limit is exceeded.
+    pub fn charlie_level(
+        &self,
+        src: &Sources<'_>,
+        top: &Cubemap,
+        level: &CharlieLevel,
+    ) -> Result<Cubemap> {
+        match self {
+            Backend::Cpu => Ok(cpu::charlie::prefilter_charlie(
+                src.pyramid,
+                src.sun,
+                top,
+                level,
+            )),
+            #[cfg(feature = "gpu")]
+            Backend::Gpu(ctx) => {
+                gpu::charlie::prefilter_charlie(ctx, src.pyramid, src.sun, top, level)
             }
         }
     }

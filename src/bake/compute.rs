@@ -20,6 +20,59 @@ pub struct BakeProducts {
     pub sh9: Option<[[f64; 3]; 9]>,
     /// The LUTs of `settings.luts`, in order.
     pub luts: Vec<BrdfLut>,
+    /// Charlie (sheen) mips, level 0 first (`plan::charlie`).
+    pub charlie: Vec<Cubemap>,
+    /// The Charlie LUT of `settings.charlie_lut`.
+    pub charlie_lut: Option<BrdfLut>,
+}
+
+/// The mip above a Charlie mip that no material reads, when no exact mip lies above
+/// it: the nearest 2x upsample of the mip below (each texel repeated 2 x 2).
+fn upsample(below: &Cubemap) -> Cubemap {
+    let n = below.size * 2;
+    let mut out = Cubemap::new(n);
+    for face in crate::math::direction::CubeFace::ALL {
+        for j in 0..n {
+            for i in 0..n {
+                let k = out.index(face, i, j);
+                out.texels[k] = below.get(face, i / 2, j / 2);
+            }
+        }
+    }
+    out
+}
+
+/// The Charlie chain: the exact mips by `level_fn`, the mips below an exact one filled
+/// with the 2 x 2 mean of the mip above, the mips above the first exact one with the
+/// nearest upsample of the mip below; every mip reported as a stage.
+fn charlie_chain(
+    settings: &BakeSettings,
+    clock: &mut StageClock<'_>,
+    level_fn: &mut dyn FnMut(usize) -> Result<Cubemap>,
+) -> Result<Vec<Cubemap>> {
+    let levels = &settings.plan.levels;
+    let first = (0..levels.len())
+        .find(|&m| settings.is_charlie_exact(m))
+        .unwrap_or(0);
+    let mut cubes: Vec<Option<Cubemap>> = vec![None; levels.len()];
+    for m in first..levels.len() {
+        cubes[m] = Some(if m == first || settings.is_charlie_exact(m) {
+            level_fn(m)?
+        } else {
+            fill(cubes[m - 1].as_ref().unwrap_or(&Cubemap::new(1)))
+        });
+    }
+    for m in (0..first).rev() {
+        cubes[m] = Some(upsample(cubes[m + 1].as_ref().unwrap_or(&Cubemap::new(1))));
+    }
+    let cubes: Vec<Cubemap> = cubes.into_iter().flatten().collect();
+    for (m, l) in levels.iter().enumerate() {
+        clock.done(Stage::Charlie {
+            level: m,
+            r: l.perceptual_roughness,
+        });
+    }
+    Ok(cubes)
 }
 
 /// The cheap fill of a specular mip no material reads (a scene-aware bake,
@@ -102,7 +155,7 @@ pub fn compute(
             // One pass of footprint lookups gives both the output's level 0 (the whole
             // probe) and the source (the probe without the sparse set), at the level-0
             // size when specular is asked for; the source pyramid is merged down from it.
-            let top = if outs.has(Output::Specular) {
+            let top = if outs.has(Output::Specular) || outs.has(Output::Charlie) {
                 settings.face_size
             } else {
                 fast.source_size
@@ -118,10 +171,26 @@ pub fn compute(
             if backend.uploads() {
                 clock.done(Stage::Upload);
             }
-            if outs.has(Output::Specular) {
+            let level0 = if outs.has(Output::Specular) {
                 p.specular = chain(settings, level0, clock, &mut |m, level| {
                     backend.prefilter_level(&sources, level, &fast.levels[m])
                 })?;
+                None
+            } else {
+                Some(level0)
+            };
+            if outs.has(Output::Charlie) {
+                let top = level0.as_ref().unwrap_or(&p.specular[0]);
+                let levels = pyramid.levels();
+                let plan = crate::plan::charlie::CharliePlan::new(
+                    &settings.plan,
+                    levels[0].size,
+                    levels.len(),
+                );
+                let charlie = charlie_chain(settings, clock, &mut |m| {
+                    backend.charlie_level(&sources, top, &plan.levels[m])
+                })?;
+                p.charlie = charlie;
             }
             if outs.has(Output::Irradiance) {
                 p.irradiance =
@@ -137,6 +206,10 @@ pub fn compute(
     }
     for plan in &settings.luts {
         p.luts.push(lut_source(plan));
+        clock.done(Stage::Lut(plan.variant));
+    }
+    if let Some(plan) = &settings.charlie_lut {
+        p.charlie_lut = Some(lut_source(plan));
         clock.done(Stage::Lut(plan.variant));
     }
     Ok(p)

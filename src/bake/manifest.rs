@@ -14,6 +14,9 @@ pub struct ManifestFiles {
     pub irradiance: String,
     /// The BRDF LUT the manifest names (the paper's Schlick LUT or Smith).
     pub brdf: String,
+    /// The Charlie (sheen) cube and its LUT, when baked. The paper's extension has no
+    /// field for them, so they go into `extras.sheenCharlie`.
+    pub charlie: Option<(String, String)>,
 }
 
 /// The glTF manifest. Conventions the paper leaves open are stated in `extras`:
@@ -77,6 +80,18 @@ pub fn gltf(
         "scene": "default_scene",
         "scenes": { "default_scene": { "ibl": ["env_light"] } }
     });
+    let mut v = v;
+    if let Some((cube, lut)) = &files.charlie {
+        v["extensions"]["XYZ_image_based_lighting"]["lights"]["env_light"]["extras"]
+            ["sheenCharlie"] = json!({
+            "cube": cube,
+            "lut": lut,
+            "lutChannel": "B (R = G = 0): min(1, sheen albedo E); x: NdotV = (i + 0.5) / width, y: sheen roughness (j + 0.5) / height",
+            "roughnessPerMip": roughness_per_mip,
+            "roughnessMapping": roughness_formula,
+            "definition": "docs/conventions.md, Charlie (sheen) cube: the Khronos glTF Sample Renderer's Charlie prefilter; level 0 the limit r -> 0+"
+        });
+    }
     let mut s = serde_json::to_string_pretty(&v).unwrap_or_default();
     s.push('\n');
     s

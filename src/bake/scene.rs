@@ -67,7 +67,8 @@ pub fn scene_bake(
                 outputs,
                 ..options.clone()
             })?
-            .with_exact_levels(&plan.exact_levels()),
+            .with_exact_levels(&plan.exact_levels())
+            .with_charlie_levels(&plan.charlie_exact_levels()),
         )
     };
     Ok(SceneBake {

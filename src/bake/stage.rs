@@ -25,6 +25,13 @@ pub enum Stage {
         /// Its perceptual roughness.
         r: f64,
     },
+    /// Charlie (sheen) mip `level` (sheen roughness `r`).
+    Charlie {
+        /// The mip.
+        level: usize,
+        /// Its sheen roughness.
+        r: f64,
+    },
     /// The irradiance cube.
     Irradiance,
     /// SH9.
@@ -45,6 +52,7 @@ impl Stage {
             Stage::Level0AndSource { .. } => "level0+pyramid".into(),
             Stage::Upload => "gpu upload".into(),
             Stage::Specular { level, .. } => format!("mip{level}"),
+            Stage::Charlie { level, .. } => format!("charlie{level}"),
             Stage::Irradiance => "irradiance".into(),
             Stage::Sh9 => "sh9".into(),
             Stage::Lut(_) => "luts".into(),
@@ -58,6 +66,10 @@ impl Stage {
     pub fn key_of_name(name: &str) -> String {
         if name.starts_with("level 0 and source pyramid") {
             return "level0+pyramid".into();
+        }
+        if let Some(rest) = name.strip_prefix("charlie level ") {
+            let m: String = rest.chars().take_while(char::is_ascii_digit).collect();
+            return format!("charlie{m}");
         }
         if let Some(rest) = name.strip_prefix("specular level ") {
             let m: String = rest.chars().take_while(char::is_ascii_digit).collect();
@@ -88,6 +100,14 @@ impl Stage {
                 });
             }
         }
+        if o.has(Output::Charlie) {
+            for (m, l) in settings.plan.levels.iter().enumerate() {
+                v.push(Stage::Charlie {
+                    level: m,
+                    r: l.perceptual_roughness,
+                });
+            }
+        }
         if o.has(Output::Irradiance) {
             v.push(Stage::Irradiance);
         }
@@ -95,6 +115,7 @@ impl Stage {
             v.push(Stage::Sh9);
         }
         v.extend(settings.luts.iter().map(|l| Stage::Lut(l.variant)));
+        v.extend(settings.charlie_lut.iter().map(|l| Stage::Lut(l.variant)));
         v.push(Stage::Write);
         v
     }
@@ -111,6 +132,7 @@ impl std::fmt::Display for Stage {
             Stage::Upload => f.write_str("gpu upload"),
             Stage::Specular { level: 0, .. } => f.write_str("specular level 0 (area resample)"),
             Stage::Specular { level, r } => write!(f, "specular level {level} (r = {r:.3})"),
+            Stage::Charlie { level, r } => write!(f, "charlie level {level} (r = {r:.3})"),
             Stage::Irradiance => f.write_str("irradiance"),
             Stage::Sh9 => f.write_str("sh9"),
             Stage::Lut(v) => write!(f, "lut {v}"),

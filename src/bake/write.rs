@@ -78,6 +78,37 @@ fn write_cube(
     write_file(dir, name, &bytes)
 }
 
+/// File name of the Charlie cube.
+pub const CHARLIE_CUBE: &str = "charlie.ktx2";
+/// File name of the Charlie LUT (the Sample Viewer's `lut_charlie.png` layout).
+pub const CHARLIE_LUT: &str = "brdf_charlie.png";
+
+/// The Charlie LUT in the Sample Viewer's layout: R = G = 0, B = min(1, E) (its 8-bit
+/// UNORM LUT saturates there too; contract, "Charlie LUT"), with the saturated count in
+/// the metadata.
+fn write_charlie_lut(
+    dir: &Path,
+    lut: &crate::texture::BrdfLut,
+    plan: &crate::plan::lut::LutPlan,
+) -> Result<WrittenFile> {
+    let mut meta = lut_metadata(plan, "rgb16 png");
+    meta.insert("iblbake.backend".into(), "cpu".into());
+    let saturated = lut.texels.iter().filter(|t| t[0] > 1.0).count();
+    meta.insert(
+        "iblbake.lut.channels".into(),
+        "R: 0; G: 0; B: min(1, sheen albedo E = Integral D_charlie V_ashikhmin (n.l) dl) (the glTF Sample Viewer's lut_charlie.png layout, read as .b)".into(),
+    );
+    meta.insert("iblbake.lut.saturated".into(), saturated.to_string());
+    let texels: Vec<[f32; 3]> = lut
+        .texels
+        .iter()
+        .map(|t| [0.0, 0.0, t[0].clamp(0.0, 1.0)])
+        .collect();
+    let text: Vec<(String, String)> = meta.into_iter().collect();
+    let bytes = crate::io::png::encode_rgb16(lut.width, lut.height, &texels, &text)?;
+    write_file(dir, CHARLIE_LUT, &bytes)
+}
+
 /// Writes every product into `dir`; `backend` is the label of the backend that
 /// computed the cubes. Returns the files written and warnings.
 ///
@@ -114,6 +145,37 @@ pub fn write_bake(
             meta,
             &mut warnings,
         )?);
+    }
+    if !products.charlie.is_empty() {
+        let mut meta = cube_metadata("charlie", settings, backend, source_hash);
+        meta.insert(
+            "iblbake.roughness.mapping".into(),
+            format!(
+                "{} ({}; sheen roughness, Charlie NDF)",
+                plan.mapping.name(),
+                plan.mapping.formula()
+            ),
+        );
+        meta.insert("iblbake.roughness.per_mip".into(), plan.roughness_list());
+        meta.insert(
+            "iblbake.charlie".into(),
+            "C(R, r) = Integral L D_charlie(h) max(R.l, 0) dl / Integral D_charlie(h) max(R.l, 0) dl; level 0 the limit r -> 0+ (the mean over the great circle perpendicular to R); docs/conventions.md".into(),
+        );
+        if let Some(levels) = &settings.charlie_exact_levels {
+            let l: Vec<String> = levels.iter().map(ToString::to_string).collect();
+            meta.insert("iblbake.exactLevels".into(), l.join(","));
+        }
+        files.push(write_cube(
+            dir,
+            CHARLIE_CUBE,
+            &products.charlie,
+            settings.format,
+            meta,
+            &mut warnings,
+        )?);
+    }
+    if let (Some(lut), Some(lut_plan)) = (&products.charlie_lut, &settings.charlie_lut) {
+        files.push(write_charlie_lut(dir, lut, lut_plan)?);
     }
     if let Some(irr) = &products.irradiance {
         let mut meta = cube_metadata("irradiance", settings, backend, source_hash);
@@ -158,6 +220,8 @@ pub fn write_bake(
             specular: "specular.ktx2".into(),
             irradiance: "irradiance.ktx2".into(),
             brdf: "brdf_schlick.png".into(),
+            charlie: (!products.charlie.is_empty())
+                .then(|| (CHARLIE_CUBE.to_string(), CHARLIE_LUT.to_string())),
         };
         let r: Vec<f64> = plan.levels.iter().map(|l| l.perceptual_roughness).collect();
         let sh = products.sh9.unwrap_or([[0.0; 3]; 9]);

@@ -14,6 +14,21 @@ pub fn encode_rg16(
     texels: &[[f32; 2]],
     text: &[(String, String)],
 ) -> Result<Vec<u8>> {
+    let rgb: Vec<[f32; 3]> = texels.iter().map(|t| [t[0], t[1], 0.0]).collect();
+    encode_rgb16(width, height, &rgb, text)
+}
+
+/// Encodes three channels (values in [0, 1], row 0 first) as 16-bit RGB PNG (the
+/// Sample Viewer's Charlie LUT layout puts its value in B).
+///
+/// # Errors
+/// As [`encode_rg16`].
+pub fn encode_rgb16(
+    width: u32,
+    height: u32,
+    texels: &[[f32; 3]],
+    text: &[(String, String)],
+) -> Result<Vec<u8>> {
     if let Some(v) = texels.iter().flatten().find(|v| !(0.0..=1.0).contains(*v)) {
         return Err(Error::encode(
             "PNG",
@@ -22,7 +37,7 @@ pub fn encode_rg16(
     }
     let mut data = Vec::with_capacity(texels.len() * 6);
     for t in texels {
-        for v in [t[0], t[1], 0.0] {
+        for &v in t {
             let q = (f64::from(v) * 65535.0).round() as u16;
             data.extend_from_slice(&q.to_be_bytes());
         }

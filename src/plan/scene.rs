@@ -51,6 +51,10 @@ pub struct SpecularNeed {
 pub struct SheenNeed {
     /// The sheen-roughness range.
     pub roughness: Range,
+    /// The Charlie mips that get the full integral (the rest get the cheap fill).
+    pub exact_levels: Vec<usize>,
+    /// The files it is baked into: the Charlie cube and the Charlie LUT.
+    pub files: Vec<String>,
 }
 
 /// Something the plan leaves out, and why.
@@ -204,11 +208,37 @@ impl ScenePlan {
                 });
             }
         }
-        let sheen = lit_mats
+        // Sheen: the Charlie cube is read at lod(sheenRoughness) through the same
+        // mapping (`getIBLRadianceCharlie`), so its exact mips follow the same rule.
+        let sheen_ranges: Vec<Range> = lit_mats.iter().filter_map(|m| m.sheen_roughness).collect();
+        let sheen = sheen_ranges
             .iter()
-            .filter_map(|m| m.sheen_roughness)
+            .copied()
             .reduce(Range::union)
-            .map(|roughness| SheenNeed { roughness });
+            .map(|roughness| {
+                let exact: BTreeSet<usize> = sheen_ranges
+                    .iter()
+                    .flat_map(|&r| levels_for(spec, r))
+                    .collect();
+                SheenNeed {
+                    roughness,
+                    exact_levels: exact.into_iter().collect(),
+                    files: vec!["charlie.ktx2".into(), "brdf_charlie.png".into()],
+                }
+            });
+        if let Some(s) = &sheen {
+            for (m, l) in spec.levels.iter().enumerate() {
+                if !s.exact_levels.contains(&m) {
+                    skipped.push(Skip {
+                        what: format!("charlie level {m} (r = {:.3})", l.perceptual_roughness),
+                        why: format!(
+                            "no material's sheen roughness reads it (the materials span {}, trilinear neighbours kept); cheap fill: the 2x2 mean of the mip above (or the nearest upsample of the mip below, above the first exact mip)",
+                            fmt_range(s.roughness)
+                        ),
+                    });
+                }
+            }
+        }
         if sheen.is_none() {
             skipped.push(Skip {
                 what: "charlie cube and charlie LUT".into(),
@@ -265,14 +295,21 @@ impl ScenePlan {
         }
     }
 
-    /// The `bake` outputs this plan needs (the Charlie cube is not among them: it is
-    /// planned, not baked yet).
+    /// The `bake` outputs this plan needs (`charlie`: the Charlie cube and LUT).
     #[must_use]
     pub fn bake_outputs(&self) -> Vec<Output> {
         Output::ALL
             .into_iter()
             .filter(|o| self.outputs.iter().any(|n| n == o.name()))
             .collect()
+    }
+
+    /// The exact Charlie levels (empty when no material has sheen).
+    #[must_use]
+    pub fn charlie_exact_levels(&self) -> Vec<usize> {
+        self.sheen
+            .as_ref()
+            .map_or_else(Vec::new, |s| s.exact_levels.clone())
     }
 
     /// The exact specular levels (empty when no specular cube is needed).

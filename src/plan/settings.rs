@@ -26,11 +26,25 @@ pub enum Output {
     Lut,
     /// ibl.gltf.json, ibl.x3d
     Manifest,
+    /// charlie.ktx2 (the sheen cube) and brdf_charlie.png (the Charlie LUT); not in the
+    /// default set.
+    Charlie,
 }
 
 impl Output {
     /// Every output, in `--outputs` order.
-    pub const ALL: [Output; 5] = [
+    pub const ALL: [Output; 6] = [
+        Output::Specular,
+        Output::Irradiance,
+        Output::Sh,
+        Output::Lut,
+        Output::Manifest,
+        Output::Charlie,
+    ];
+
+    /// What `bake` produces without `--outputs` (the Charlie cube only on request or
+    /// for a scene with sheen).
+    pub const DEFAULT: [Output; 5] = [
         Output::Specular,
         Output::Irradiance,
         Output::Sh,
@@ -47,6 +61,7 @@ impl Output {
             Output::Sh => "sh",
             Output::Lut => "lut",
             Output::Manifest => "manifest",
+            Output::Charlie => "charlie",
         }
     }
 }
@@ -165,7 +180,7 @@ impl Default for BakeOptions {
             irradiance_size: DEFAULT_IRRADIANCE_FACE,
             roughness_map: RoughnessMapping::Linear,
             format: CubeFormat::Rgba16f,
-            outputs: Output::ALL.to_vec(),
+            outputs: Output::DEFAULT.to_vec(),
             quality: Quality::Fast(Preset::Default),
             sanitize: false,
         }
@@ -200,6 +215,10 @@ pub struct BakeSettings {
     /// The specular mips that get the full integral (a scene-aware bake,
     /// `plan::scene`); the others get the cheap fill (`bake::compute`). `None`: all.
     pub exact_levels: Option<Vec<usize>>,
+    /// The same for the Charlie cube's mips (the sheen range of a scene).
+    pub charlie_exact_levels: Option<Vec<usize>>,
+    /// The Charlie LUT (`brdf_charlie.png`) when `charlie` is asked for.
+    pub charlie_lut: Option<LutPlan>,
 }
 
 impl BakeSettings {
@@ -221,7 +240,16 @@ impl BakeSettings {
         if outputs.0.is_empty() {
             return Err(Error::invalid("--outputs", "", "names no output"));
         }
-        let cubes = outputs.has(Output::Specular) || outputs.has(Output::Irradiance);
+        if outputs.has(Output::Charlie) && options.quality == Quality::Reference {
+            return Err(Error::invalid(
+                "--outputs",
+                "charlie",
+                "the Charlie cube has no --quality reference path yet (use draft, default or high)",
+            ));
+        }
+        let cubes = outputs.has(Output::Specular)
+            || outputs.has(Output::Irradiance)
+            || outputs.has(Output::Charlie);
         let fast = match options.quality.knobs() {
             Some(knobs) if cubes => Some(FastPlan::with_knobs(&plan, knobs)),
             _ => None,
@@ -235,7 +263,15 @@ impl BakeSettings {
         } else {
             Vec::new()
         };
+        let charlie_lut = if outputs.has(Output::Charlie) {
+            let n = crate::plan::lut::DEFAULT_SIZE;
+            Some(LutPlan::new(n, n, LutVariant::Charlie)?)
+        } else {
+            None
+        };
         Ok(BakeSettings {
+            charlie_exact_levels: None,
+            charlie_lut,
             face_size: options.size,
             min_face: options.min_face,
             irradiance_size: options.irradiance_size,
@@ -265,6 +301,29 @@ impl BakeSettings {
         v.dedup();
         self.exact_levels = Some(v);
         self
+    }
+
+    /// Restricts the Charlie cube's full integral to the mips `levels` (a scene's sheen
+    /// range); the others get the cheap fill.
+    #[must_use]
+    pub fn with_charlie_levels(mut self, levels: &[usize]) -> BakeSettings {
+        let mut v: Vec<usize> = levels
+            .iter()
+            .copied()
+            .filter(|&m| m < self.plan.levels.len())
+            .collect();
+        v.sort_unstable();
+        v.dedup();
+        self.charlie_exact_levels = Some(v);
+        self
+    }
+
+    /// Whether Charlie mip `m` gets the full integral.
+    #[must_use]
+    pub fn is_charlie_exact(&self, m: usize) -> bool {
+        self.charlie_exact_levels
+            .as_ref()
+            .is_none_or(|v| v.contains(&m))
     }
 
     /// Whether specular mip `m` gets the full integral.
@@ -305,6 +364,13 @@ impl BakeSettings {
         ) + &self
             .exact_levels_list()
             .map_or_else(String::new, |l| format!(" exact-levels={l}"))
+            + &self
+                .charlie_exact_levels
+                .as_ref()
+                .map_or_else(String::new, |v| {
+                    let l: Vec<String> = v.iter().map(ToString::to_string).collect();
+                    format!(" charlie-exact-levels={}", l.join(","))
+                })
     }
 
     /// Whether SH9 is computed (for `sh9.json` and for the manifests, which carry it).

@@ -1,6 +1,7 @@
 //! The CPU backend: one file per stage, with the stems of `shaders/*.wgsl`.
 
 pub mod brdf_lut;
+pub mod charlie;
 pub mod reference;
 pub mod resample;
 pub mod sh9;

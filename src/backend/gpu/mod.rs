@@ -9,6 +9,7 @@
 //! sequential sum per invocation instead of 8 lanes), so they agree to f32 rounding.
 
 pub mod brdf_lut;
+pub mod charlie;
 pub mod resample;
 pub mod sh9;
 pub mod specular;
@@ -135,6 +136,7 @@ pub fn shader_source(stage: &str) -> Option<String> {
     let body = match stage {
         "specular" => include_str!("../../../shaders/specular.wgsl"),
         "sh9" => include_str!("../../../shaders/sh9.wgsl"),
+        "charlie" => include_str!("../../../shaders/charlie.wgsl"),
         "brdf_lut" => include_str!("../../../shaders/brdf_lut.wgsl"),
         "resample" => include_str!("../../../shaders/resample.wgsl"),
         _ => return None,
@@ -143,7 +145,7 @@ pub fn shader_source(stage: &str) -> Option<String> {
 }
 
 /// Every stage with a shader.
-pub const STAGES: [&str; 4] = ["specular", "sh9", "brdf_lut", "resample"];
+pub const STAGES: [&str; 5] = ["specular", "sh9", "brdf_lut", "resample", "charlie"];
 
 /// The compute pipeline of a stage (entry point `main`, layout from the shader).
 pub(crate) fn pipeline(ctx: &GpuContext, stage: &str) -> Result<wgpu::ComputePipeline> {

@@ -1,0 +1,155 @@
+//! The Charlie (sheen) prefilter on the GPU (`shaders/charlie.wgsl`; the CPU twin is
+//! `backend::cpu::charlie`, the plan `plan::charlie`): the summed pyramid level and the
+//! sparse set (or, for mip 0, the specular level 0) are uploaded per mip; one dispatch
+//! per face, one invocation per texel.
+
+use crate::backend::gpu::specular::GpuTexel;
+use crate::backend::gpu::GpuContext;
+use crate::plan::charlie::CharlieLevel;
+use crate::plan::source::{SourcePyramid, SourceSet};
+use crate::texture::Cubemap;
+use crate::Result;
+
+/// Keep in sync: `Params` in shaders/charlie.wgsl (32 bytes, checked against naga's
+/// layout by the tests).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Params {
+    /// Output face size.
+    pub size: u32,
+    /// The face of this dispatch.
+    pub face: u32,
+    /// Texels of the summed level (mips >= 1) or ring points (mip 0).
+    pub count: u32,
+    /// Texels of the sparse set.
+    pub sun_count: u32,
+    /// 1 / (2 alpha).
+    pub half_k: f32,
+    /// 1 on mip 0's ring.
+    pub ring: u32,
+    /// Face size of the ring's source (the specular level 0).
+    pub top_size: u32,
+    /// Padding.
+    pub pad: u32,
+}
+
+fn gpu_texels(set: &SourceSet) -> Vec<GpuTexel> {
+    let mut v: Vec<GpuTexel> = (0..set.len())
+        .map(|k| GpuTexel {
+            dir_omega: [set.dir[0][k], set.dir[1][k], set.dir[2][k], set.omega[k]],
+            weighted: [
+                set.weighted[0][k],
+                set.weighted[1][k],
+                set.weighted[2][k],
+                0.0,
+            ],
+        })
+        .collect();
+    // Bindings may not be empty.
+    if v.is_empty() {
+        v.push(bytemuck::Zeroable::zeroed());
+    }
+    v
+}
+
+/// One Charlie mip (`backend::cpu::charlie::prefilter_charlie` on the GPU): mips >= 1
+/// from the plan's pyramid level and the sparse set, mip 0 from `top`.
+///
+/// # Errors
+/// [`crate::Error::Gpu`] if the device fails or a limit is exceeded.
+pub fn prefilter_charlie(
+    ctx: &GpuContext,
+    pyramid: &SourcePyramid,
+    sun: &SourceSet,
+    top: &Cubemap,
+    level: &CharlieLevel,
+) -> Result<Cubemap> {
+    let ring = level.is_ring();
+    let set = &pyramid.levels()[level.source_level as usize];
+    // The ring reads only `top`, the lobes only the level and the sparse set: the
+    // unused bindings get one texel.
+    let src = if ring {
+        gpu_texels(&SourceSet::default())
+    } else {
+        gpu_texels(set)
+    };
+    let sun_texels = if ring {
+        gpu_texels(&SourceSet::default())
+    } else {
+        gpu_texels(sun)
+    };
+    let top_texels: Vec<[f32; 4]> = if ring {
+        top.to_rgba()
+            .chunks_exact(4)
+            .map(|c| [c[0], c[1], c[2], c[3]])
+            .collect()
+    } else {
+        vec![[0.0; 4]]
+    };
+    ctx.check_binding("the Charlie source", std::mem::size_of_val(&src[..]) as u64)?;
+    ctx.check_binding(
+        "the sparse set",
+        std::mem::size_of_val(&sun_texels[..]) as u64,
+    )?;
+    ctx.check_binding(
+        "the level-0 cube",
+        std::mem::size_of_val(&top_texels[..]) as u64,
+    )?;
+    let size = level.size;
+    let face_bytes = u64::from(size) * u64::from(size) * 16;
+    ctx.check_binding("one output face", face_bytes)?;
+    let pipeline = super::pipeline(ctx, "charlie")?;
+    let src_buf = super::storage(ctx, "charlie source", &src);
+    let sun_buf = super::storage(ctx, "charlie sparse set", &sun_texels);
+    let top_buf = super::storage(ctx, "charlie level 0", &top_texels);
+    let out = super::output(ctx, "charlie faces", 6 * face_bytes);
+    let mut encoder = ctx
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("charlie"),
+        });
+    let mut keep = Vec::new();
+    for face in 0..6u32 {
+        let params = Params {
+            size,
+            face,
+            count: if ring {
+                level.ring_points
+            } else {
+                set.len() as u32
+            },
+            sun_count: if ring { 0 } else { sun.len() as u32 },
+            half_k: level.half_k as f32,
+            ring: u32::from(ring),
+            top_size: top.size,
+            pad: 0,
+        };
+        let ubuf = super::uniform(ctx, "charlie params", &params);
+        let face_out = wgpu::BufferBinding {
+            buffer: &out,
+            offset: u64::from(face) * face_bytes,
+            size: std::num::NonZeroU64::new(face_bytes),
+        };
+        super::dispatch(
+            ctx,
+            &mut encoder,
+            &pipeline,
+            &[
+                ubuf.as_entire_binding(),
+                src_buf.as_entire_binding(),
+                sun_buf.as_entire_binding(),
+                top_buf.as_entire_binding(),
+                wgpu::BindingResource::Buffer(face_out),
+            ],
+            ((size * size).div_ceil(64), 1, 1),
+        );
+        keep.push(ubuf);
+    }
+    let bytes = super::submit_and_read(ctx, encoder, &out, 6 * face_bytes)?;
+    drop(keep);
+    let values: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&bytes);
+    Ok(Cubemap {
+        size,
+        texels: values.iter().map(|v| [v[0], v[1], v[2]]).collect(),
+    })
+}

@@ -1,0 +1,209 @@
+//! The Charlie (sheen) cube's plan: per mip the sheen roughness, the importance-sample
+//! table every backend rotates into each texel's frame, the pyramid level each sample
+//! reads (filtered importance sampling) and the sparse set's kernel constant. Decided
+//! once, here, for both backends (contract, "Charlie cube").
+//!
+//! The definition is the Khronos glTF Sample Renderer's prefilter
+//! (KhronosGroup/glTF-Sample-Renderer, `source/shaders/ibl_filtering.frag`,
+//! `filterColor` with `u_distribution == cCharlie`, mip m at `roughness = m /
+//! (mipmapLevels - 1)` in `source/ibl_sampler.js` `cubeMapToSheen`): half vectors h are
+//! drawn with density D(h) (n.h) (`Charlie()`: sin(theta_h) = xi^(alpha / (2 alpha +
+//! 1)), alpha = r^2), l = reflect(-n, h), and the texel is sum L(l) (n.l) / sum (n.l)
+//! over the samples with n.l > 0. Its limit is
+//!
+//!   C(R, r) = Integral L(l) D(h) max(R.l, 0) dl / Integral D(h) max(R.l, 0) dl,
+//!
+//! and with mu = R.l, sin^2(theta_h) = (1 - mu) / 2, the kernel is
+//! D(h) max(mu, 0) ~ mu (1 - mu)^(1 / (2 alpha)) up to a constant; normalised over the
+//! sphere it is `kernel(mu) = (k + 2)(k + 4) / (8 pi) mu (1 - mu)^(k/2)`, k = 1/alpha
+//! (Integral_0^1 mu (1 - mu)^(k/2) dmu = 4 / ((k + 2)(k + 4))).
+//!
+//! Each mip >= 1 is the kernel-weighted mean over one level of the source pyramid (the
+//! probe box-filtered onto a cube, the sparse bright set taken out), exact quadrature
+//! of that box-filtered probe: sum K(R.l) L dw / sum K(R.l) dw over every texel of the
+//! level, with K(mu) = max(mu, 0) (1 - mu)^(k/2). The level is chosen here so that its
+//! texels are a quarter of the kernel's width (its peak lies 2 alpha / (1 + 2 alpha)
+//! radians above R's horizon) or finer. The Sample Renderer's importance sampling with
+//! filtered lookups was tried first: with 610 samples its error against the exact
+//! integral was 2-3 % on a real probe (sharp window edges), both at the matched lookup
+//! level and 2 levels finer, so the sum is taken over every texel instead. The sparse set
+//! is added to the numerator with its exact texel solid angles (as in the GGX fast path).
+//!
+//! Mip 0 (r = 0): the Sample Renderer's sampler degenerates there (every half vector on
+//! the horizon, l = -n, all rejected, so its mip 0 is black). This bake stores the
+//! limit r -> 0+ instead, continuous with the other mips: as alpha -> 0 the kernel
+//! concentrates on mu -> 0+, so C(R, 0) is the mean of L over the great circle
+//! perpendicular to R (uniform in azimuth). It is taken along that circle on the
+//! specular cube's level 0 (the whole probe box-filtered at the chain's top face, the
+//! bright texels included), at 2 points per level-0 texel of a face edge.
+
+use crate::plan::specular::SpecularPlan;
+use std::f64::consts::{FRAC_PI_2, PI};
+
+/// Source texels per kernel width (its peak's distance above the horizon).
+pub const TEXELS_PER_WIDTH: f64 = 4.0;
+/// Ring points per level-0 texel along a face edge (a great circle crosses ~4 faces).
+pub const RING_PER_TEXEL: u32 = 2;
+
+/// One mip of the Charlie cube.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CharlieLevel {
+    /// Face size in texels (the specular chain's).
+    pub size: u32,
+    /// Sheen (perceptual) roughness r of this mip (the specular chain's mapping).
+    pub perceptual_roughness: f64,
+    /// alpha = r^2 (0 for mip 0, the ring limit).
+    pub alpha: f64,
+    /// Index into the source pyramid's levels (`plan::source::SourcePyramid::levels`)
+    /// of the level summed (mips >= 1).
+    pub source_level: u32,
+    /// k / 2 = 1 / (2 alpha): the kernel's exponent of (1 - mu) (0 on the ring).
+    pub half_k: f64,
+    /// Mip 0: the ring's points per circle, read from level 0 of the specular chain.
+    pub ring_points: u32,
+}
+
+impl CharlieLevel {
+    /// Whether this is mip 0's ring limit.
+    #[must_use]
+    pub fn is_ring(&self) -> bool {
+        self.alpha == 0.0
+    }
+}
+
+/// The normalised Charlie kernel in l-space at mu = R.l: integrates to 1 over the
+/// sphere (1/sr), zero for mu <= 0. `alpha > 0`.
+#[must_use]
+pub fn kernel(mu: f64, alpha: f64) -> f64 {
+    if mu <= 0.0 {
+        return 0.0;
+    }
+    let k = 1.0 / alpha;
+    (k + 2.0) * (k + 4.0) / (8.0 * PI) * mu * (1.0 - mu).max(0.0).powf(0.5 * k)
+}
+
+/// The Charlie cube's plan.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CharliePlan {
+    /// Every mip, level 0 first.
+    pub levels: Vec<CharlieLevel>,
+}
+
+impl CharliePlan {
+    /// The plan of the chain `spec` (same sizes and roughness mapping) over a source
+    /// pyramid of `pyramid_levels` levels whose top face is `pyramid_top` (then halving).
+    #[must_use]
+    pub fn new(spec: &SpecularPlan, pyramid_top: u32, pyramid_levels: usize) -> Self {
+        let levels = spec
+            .levels
+            .iter()
+            .map(|l| {
+                let r = l.perceptual_roughness;
+                if r <= 0.0 {
+                    return CharlieLevel {
+                        size: l.size,
+                        perceptual_roughness: 0.0,
+                        alpha: 0.0,
+                        source_level: 0,
+                        half_k: 0.0,
+                        ring_points: 4 * RING_PER_TEXEL * spec.levels[0].size,
+                    };
+                }
+                let alpha = r * r;
+                // The kernel's peak above the horizon (in mu ~ radians there).
+                let width = 2.0 * alpha / (1.0 + 2.0 * alpha);
+                let want = (TEXELS_PER_WIDTH * FRAC_PI_2 / width).ceil() as u32;
+                let size = want.next_power_of_two().clamp(8, pyramid_top.max(8));
+                let index = (pyramid_top.max(8) / size).trailing_zeros();
+                CharlieLevel {
+                    size: l.size,
+                    perceptual_roughness: r,
+                    alpha,
+                    source_level: index.min(pyramid_levels.saturating_sub(1) as u32),
+                    half_k: 0.5 / alpha,
+                    ring_points: 0,
+                }
+            })
+            .collect();
+        CharliePlan { levels }
+    }
+}
+
+/// The unnormalised kernel K(mu) = max(mu, 0) (1 - mu)^(1 / (2 alpha)) of both sums.
+#[must_use]
+pub fn kernel_unnormalised(mu: f32, half_k: f32) -> f32 {
+    if mu <= 0.0 {
+        0.0
+    } else {
+        mu * (1.0 - mu).max(0.0).powf(half_k)
+    }
+}
+
+/// The texel's frame (t, b, n) around `n` as the Sample Renderer's `generateTBN` builds
+/// it: b = +Y (or +-Z within ~2.6 deg of a pole), t = normalize(b x n), b = n x t.
+#[must_use]
+pub fn frame(n: [f32; 3]) -> ([f32; 3], [f32; 3]) {
+    let up = if n[1].abs() > 0.999 {
+        [0.0, 0.0, n[1].signum()]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    let cross = |a: [f32; 3], b: [f32; 3]| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    let t = cross(up, n);
+    let len = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+    let t = [t[0] / len, t[1] / len, t[2] / len];
+    (t, cross(n, t))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::brdf::d_charlie;
+    use crate::math::quadrature::GaussLegendre;
+    use crate::plan::specular::RoughnessMapping;
+
+    #[test]
+    fn kernel_is_the_normalised_charlie_lobe() {
+        // Against D(h) max(R.l, 0) integrated directly over l (theta_l, graded near pi/2).
+        let gl = GaussLegendre::new(24);
+        for r in [0.1, 0.25, 0.5, 1.0] {
+            let alpha = r * r;
+            let mut z = 0.0;
+            let mut kz = 0.0;
+            let mut a = 0.0;
+            let mut w = 0.5;
+            while a < std::f64::consts::FRAC_PI_2 - 1e-9 {
+                let b = (a + w).min(std::f64::consts::FRAC_PI_2);
+                z += gl.integrate(a, b, |t: f64| {
+                    2.0 * PI * d_charlie((0.5 * t).cos(), alpha) * t.cos() * t.sin()
+                });
+                kz += gl.integrate(a, b, |t: f64| 2.0 * PI * kernel(t.cos(), alpha) * t.sin());
+                a = b;
+                w = (w * 0.5).max(1e-4);
+            }
+            assert!((kz - 1.0).abs() < 1e-9, "r={r}: {kz}");
+            // The shapes agree: kernel = D max(mu, 0) / Z at some mu.
+            let mu: f64 = 0.3;
+            let d = d_charlie(((1.0 + mu) / 2.0).sqrt(), alpha) * mu / z;
+            assert!((kernel(mu, alpha) / d - 1.0).abs() < 1e-8, "r={r}");
+        }
+    }
+
+    #[test]
+    fn plan_follows_the_chain_and_its_levels_resolve_the_kernel() {
+        let spec = SpecularPlan::new(256, 16, RoughnessMapping::Linear).unwrap();
+        let p = CharliePlan::new(&spec, 64, 4);
+        assert_eq!(p.levels.len(), 5);
+        assert!(p.levels[0].is_ring() && p.levels[0].ring_points == 2048);
+        let sizes: Vec<u32> = p.levels[1..].iter().map(|l| 64 >> l.source_level).collect();
+        assert_eq!(sizes, [64, 32, 16, 16]);
+        let (t, b) = frame([0.0, 0.0, 1.0]);
+        assert!((t[0] - 1.0).abs() < 1e-6 && (b[1] - 1.0).abs() < 1e-6);
+    }
+}
