@@ -2,9 +2,9 @@
 // per output texel r, sum over source texels l of K(r, l) * (radiance * dw) and
 // K(r, l) * dw, with K = max(mu, 0) / (a2 + c q)^2, q = 1 - mu = |r - l|^2 / 2.
 // GGX: a2 = alpha^2, c = (1 - a2) / 2 (the NDF up to a constant that cancels);
-// irradiance: a2 = 1, c = 0 (the clamped cosine). The far source is summed over the
-// tile's far runs, the near source over the children of its near runs, and the
-// sparse bright set adds to the numerator only. One workgroup per output tile.
+// irradiance: a2 = 1, c = 0 (the clamped cosine). Each tile sums its runs of the
+// concatenated source pyramid (its quadtree cut, plan::fast::FastLevel::tile_runs), and
+// the sparse bright set adds to the numerator only. One workgroup per output tile.
 
 // Keep in sync: backend::gpu::specular::Params (#[repr(C)], 32 bytes).
 struct Params {
@@ -12,7 +12,7 @@ struct Params {
     c: f32,
     size: u32,
     tiles_per_side: u32,
-    children: u32,
+    pad0: u32,
     sun_count: u32,
     // The face this dispatch computes (one dispatch per face keeps each output binding
     // at size^2 texels, within lavapipe's 128 MiB per binding up to 2048 faces).
@@ -29,16 +29,15 @@ struct Texel {
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> far_src: array<Texel>;
-@group(0) @binding(2) var<storage, read> near_src: array<Texel>;
-@group(0) @binding(3) var<storage, read> sun: array<Texel>;
-// Per tile (face, row, column order): [far_start, far_end) and [near_start, near_end)
-// into runs.
-@group(0) @binding(4) var<storage, read> tile_runs: array<vec4<u32>>;
-// Runs of far-level indices [start, end).
-@group(0) @binding(5) var<storage, read> runs: array<vec2<u32>>;
+// Every level of the source pyramid, concatenated largest first.
+@group(0) @binding(1) var<storage, read> src: array<Texel>;
+@group(0) @binding(2) var<storage, read> sun: array<Texel>;
+// Per tile (face, row, column order): its range [start, end) of runs.
+@group(0) @binding(3) var<storage, read> tile_runs: array<vec2<u32>>;
+// Runs [start, end) of source texels.
+@group(0) @binding(4) var<storage, read> runs: array<vec2<u32>>;
 // The face's texels, row-major.
-@group(0) @binding(6) var<storage, read_write> out_texels: array<vec4<f32>>;
+@group(0) @binding(5) var<storage, read_write> out_texels: array<vec4<f32>>;
 
 struct Acc {
     num: vec3<f32>,
@@ -77,14 +76,7 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) lid:
     for (var k = tr.x; k < tr.y; k++) {
         let run = runs[k];
         for (var s = run.x; s < run.y; s++) {
-            add_texel(&acc, r, far_src[s]);
-        }
-    }
-    let ch = params.children;
-    for (var k = tr.z; k < tr.w; k++) {
-        let run = runs[k];
-        for (var s = run.x * ch; s < run.y * ch; s++) {
-            add_texel(&acc, r, near_src[s]);
+            add_texel(&acc, r, src[s]);
         }
     }
     var extra = Acc(vec3<f32>(0.0), 0.0);

@@ -89,6 +89,12 @@ pub fn sweep(quick: bool) -> Vec<SweepPoint> {
         ("lean-2", 3.0, 2.0, 8, 0.5, 2),
         ("mid", 3.0, 3.0, 4, 0.5, 2),
         ("rich", 8.0, 6.0, 2, 1.0, 4),
+        // With the far rings (a coarser level per doubling of the distance), a thinner
+        // cone or a first ring at half the near resolution.
+        ("ring-2", 4.0, 2.0, 2, 0.5, 1),
+        ("lean-3", 3.0, 2.0, 4, 0.5, 1),
+        ("thin", 3.0, 3.0, 4, 0.25, 1),
+        ("thin-2", 2.0, 3.0, 2, 0.25, 1),
     ] {
         add(
             name.into(),

@@ -64,8 +64,9 @@ pub struct FastKnobs {
     /// Texels brighter than this many times the mean luminance are summed exactly
     /// (the analogue of filtered importance sampling's firefly control; 0 turns it off).
     pub sun_ratio: f64,
-    /// The near source is at least this fraction of the mip's own face size (0: no
-    /// floor); the rougher mips' error is set by their source's texel size.
+    /// The near source is at least this fraction of the face size a 256 face's mip of
+    /// the same roughness has, 256 / 2^(4 r) (0: no floor); the rougher mips' error is
+    /// set by their source's texel size.
     pub min_near_ratio: f64,
     /// Level 0's area resample: chords per texel edge of the footprint polygon.
     pub segments: u32,
@@ -162,55 +163,89 @@ pub fn source_index(face: usize, i: u32, j: u32, n: u32) -> usize {
     face * (n as usize) * (n as usize) + (spread(i) | (spread(j) << 1)) as usize
 }
 
-/// The maximal runs [start, end) of consecutive values in a sorted index list (a tile's
-/// near set: in the Morton layout each run's children are one contiguous range).
-#[must_use]
-pub fn index_runs(sorted: &[u32]) -> Vec<[u32; 2]> {
-    let mut runs: Vec<[u32; 2]> = Vec::new();
-    for &c in sorted {
-        match runs.last_mut() {
-            Some(r) if r[1] == c => r[1] = c + 1,
-            _ => runs.push([c, c + 1]),
-        }
-    }
-    runs
-}
-
 /// Number of output tiles per face side of a level of face size `size`.
 #[must_use]
 pub fn tiles_per_side(size: u32) -> u32 {
     size.div_ceil(TILE.min(size))
 }
 
+/// Every output tile's runs of source texels: tile `k` (face, row, column order) sums
+/// `runs[tiles[k][0]..tiles[k][1]]`, each run `[start, end)` into the pyramid's
+/// concatenated texels (levels largest first, each in [`source_index`] order, at
+/// [`level_offsets`]).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct TileRuns {
+    /// Per tile, its range of `runs`.
+    pub tiles: Vec<[u32; 2]>,
+    /// Runs of concatenated source texels.
+    pub runs: Vec<[u32; 2]>,
+}
+
+/// Offsets of the levels of face sizes `sizes` (largest first) in the concatenated
+/// texels, and the total as a last entry.
+#[must_use]
+pub fn level_offsets(sizes: &[u32]) -> Vec<u32> {
+    let mut out = vec![0u32];
+    for &n in sizes {
+        out.push(out[out.len() - 1] + 6 * n * n);
+    }
+    out
+}
+
+/// Index into `sizes` (largest first, halving, down to 8) of face size `n` (clamped to
+/// the sizes held).
+#[must_use]
+pub fn size_index(sizes: &[u32], n: u32) -> usize {
+    let top = sizes[0];
+    ((top / n.clamp(8.min(top), top)).trailing_zeros() as usize).min(sizes.len() - 1)
+}
+
 impl FastLevel {
-    /// The near sets of every output tile of a level of face size `size`, tiles in
-    /// (face, row, column) order. A tile's near set is the far-level texels (by
-    /// [`source_index`], sorted) whose centre lies within the cone widened by the tile's
-    /// own angular radius, so every texel of the tile has its whole cone near; the rest is
-    /// far. All texels of a tile share the split, so near and far tile the sphere exactly
-    /// for each of them.
+    /// The runs of every output tile of a level of face size `size`, over a pyramid of
+    /// face sizes `sizes` (largest first, halving; the coarsest is 8).
+    ///
+    /// A quadtree cut, decided per tile by texel centres (so the chosen texels tile the
+    /// sphere exactly for every texel of the tile): from the coarsest level down, a
+    /// texel is replaced by its four children (consecutive in the Morton layout) while
+    /// it is coarser than the far level, or at the far level within the cone widened by
+    /// the tile's own angular radius (its children are then taken down to the near
+    /// level), or, coarser than the far level by 2^k, within 2^k cones of the tile (the
+    /// far rings: the tail's quadrature error is ~ texel size / distance, so doubling
+    /// both keeps it; without them the far field would cost output^2 x far^2). A texel
+    /// whose centre is more than pi/2 plus the tile radius from the tile's centre is
+    /// dropped: the kernel's max(R.l, 0) is 0 there for every texel of the tile.
     #[must_use]
-    pub fn tile_near_sets(&self, size: u32) -> Vec<Vec<u32>> {
-        let nf = self.far_size;
-        let count = 6 * nf * nf;
+    pub fn tile_runs(&self, size: u32, sizes: &[u32]) -> TileRuns {
+        let kn = size_index(sizes, self.near_size);
+        let kf = size_index(sizes, self.far_size).max(kn);
+        let kc = sizes.len() - 1;
+        let offsets = level_offsets(sizes);
+        // Texel centres of the levels from the near one to the coarsest, in index order.
+        let dirs: Vec<Vec<glam::DVec3>> = (0..=kc)
+            .map(|k| {
+                if k < kn {
+                    return Vec::new();
+                }
+                let n = sizes[k];
+                let mut d = vec![glam::DVec3::ZERO; 6 * (n * n) as usize];
+                for f in CubeFace::ALL {
+                    for j in 0..n {
+                        for i in 0..n {
+                            d[source_index(f.index(), i, j, n)] = cube_texel_direction(f, i, j, n);
+                        }
+                    }
+                }
+                d
+            })
+            .collect();
         let per_side = tiles_per_side(size);
         let t = TILE.min(size);
-        let mut far_dirs = vec![glam::DVec3::ZERO; count as usize];
-        for f in CubeFace::ALL {
-            for j in 0..nf {
-                for i in 0..nf {
-                    far_dirs[source_index(f.index(), i, j, nf)] = cube_texel_direction(f, i, j, nf);
-                }
-            }
-        }
         let n = f64::from(size);
         let coord = |k: u32| 2.0 * f64::from(k.min(size)) / n - 1.0;
-        (0..6 * per_side * per_side)
+        let all_near = self.cone_cos <= -1.0;
+        let per_tile: Vec<Vec<[u32; 2]>> = (0..6 * per_side * per_side)
             .into_par_iter()
             .map(|k| {
-                if self.cone_cos <= -1.0 {
-                    return (0..count).collect();
-                }
                 let face = CubeFace::ALL[(k / (per_side * per_side)) as usize];
                 let (ti, tj) = (k % per_side, (k / per_side) % per_side);
                 let (a0, a1) = (coord(ti * t), coord(ti * t + t));
@@ -225,16 +260,54 @@ impl FastLevel {
                             .acos()
                     })
                     .fold(0.0, f64::max);
-                let reach = self.cone + radius;
-                if reach >= std::f64::consts::PI {
-                    return (0..count).collect();
+                // cos of the radius within which a texel of level k is refined.
+                let refine_cos: Vec<f64> = (0..=kc)
+                    .map(|l| {
+                        if l <= kn {
+                            return 2.0;
+                        }
+                        if all_near || l < kf {
+                            return -2.0;
+                        }
+                        let reach = self.cone * f64::from(1u32 << (l - kf)) + radius;
+                        if reach >= std::f64::consts::PI {
+                            -2.0
+                        } else {
+                            reach.cos()
+                        }
+                    })
+                    .collect();
+                let drop_cos = -radius.sin();
+                let mut runs: Vec<[u32; 2]> = Vec::new();
+                let mut stack: Vec<(usize, u32)> = (0..6 * sizes[kc] * sizes[kc])
+                    .rev()
+                    .map(|i| (kc, i))
+                    .collect();
+                while let Some((l, i)) = stack.pop() {
+                    let cos_d = centre.dot(dirs[l][i as usize]);
+                    if cos_d > refine_cos[l] {
+                        stack.extend((0..4).rev().map(|c| (l - 1, 4 * i + c)));
+                        continue;
+                    }
+                    if cos_d <= drop_cos {
+                        continue;
+                    }
+                    let g = offsets[l] + i;
+                    match runs.last_mut() {
+                        Some(r) if r[1] == g => r[1] = g + 1,
+                        _ => runs.push([g, g + 1]),
+                    }
                 }
-                let cos_reach = reach.cos();
-                (0..count)
-                    .filter(|&c| centre.dot(far_dirs[c as usize]) >= cos_reach)
-                    .collect()
+                runs
             })
-            .collect()
+            .collect();
+        let mut out = TileRuns::default();
+        for r in per_tile {
+            let s = out.runs.len() as u32;
+            out.runs.extend(r);
+            out.tiles.push([s, out.runs.len() as u32]);
+        }
+        out
     }
 }
 
@@ -257,6 +330,18 @@ pub struct FastPlan {
 }
 
 impl FastPlan {
+    /// The irradiance as a level: everything at `irradiance_source` (no cone, no rings),
+    /// the far hemisphere dropped.
+    #[must_use]
+    pub fn irradiance_level(&self) -> FastLevel {
+        FastLevel {
+            near_size: self.irradiance_source,
+            far_size: self.irradiance_source,
+            cone_cos: -1.0,
+            cone: std::f64::consts::PI,
+        }
+    }
+
     /// Chooses the sources of every level. The lobe radius of a mip is taken as 2 alpha
     /// in l (the half-vector's 1/25-of-peak angle is ~ 2.2 alpha / 2 for small alpha).
     #[must_use]
@@ -286,8 +371,13 @@ impl FastPlan {
                 // A cube texel spans ~ (pi/2) / n radians.
                 let want = (std::f64::consts::FRAC_PI_2 * per_lobe / lobe).ceil() as u32;
                 // At least 16: the roughest mips' error is set by the source's texel size
-                // (0.3 % at 8, and 16 costs nothing at those output sizes).
-                let floor = (min_near_ratio * f64::from(l.size)).ceil() as u32;
+                // (0.3 % at 8, and 16 costs nothing at those output sizes). The floor is
+                // a function of roughness alone, its value at a 256 face's mips (size
+                // 256 / 2^(4 r)), so the near set does not grow with the output size:
+                // the quadrature error is set by source texels per lobe, not by how
+                // densely the output samples it.
+                let floor =
+                    (min_near_ratio * 256.0 * (-4.0 * l.perceptual_roughness).exp2()).ceil() as u32;
                 let near = want
                     .max(floor)
                     .next_power_of_two()
@@ -330,5 +420,77 @@ impl FastPlan {
                 density: density.max(1),
             },
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The quadtree cut of every tile covers each near-level texel at most once, covers
+    /// every one within the cone at the near level itself, and leaves out only texels
+    /// beyond the hemisphere of the tile (where the kernel is 0).
+    #[test]
+    fn tile_runs_tile_the_sphere() {
+        let sizes = [64u32, 32, 16, 8];
+        let offsets = level_offsets(&sizes);
+        let level = FastLevel {
+            near_size: 64,
+            far_size: 16,
+            cone_cos: 0.4f64.cos(),
+            cone: 0.4,
+        };
+        let out = 64;
+        let runs = level.tile_runs(out, &sizes);
+        let per_side = tiles_per_side(out);
+        assert_eq!(runs.tiles.len(), (6 * per_side * per_side) as usize);
+        let near_dirs: Vec<glam::DVec3> = {
+            let mut d = vec![glam::DVec3::ZERO; 6 * 64 * 64];
+            for f in CubeFace::ALL {
+                for j in 0..64 {
+                    for i in 0..64 {
+                        d[source_index(f.index(), i, j, 64)] = cube_texel_direction(f, i, j, 64);
+                    }
+                }
+            }
+            d
+        };
+        let mut coarse_seen = false;
+        for (k, &[a, b]) in runs.tiles.iter().enumerate() {
+            let k = k as u32;
+            let face = CubeFace::ALL[(k / (per_side * per_side)) as usize];
+            let (ti, tj) = (k % per_side, (k / per_side) % per_side);
+            let centre = cube_texel_direction(face, 2 * ti, 2 * tj, 2 * per_side)
+                .lerp(
+                    cube_texel_direction(face, 2 * ti + 1, 2 * tj + 1, 2 * per_side),
+                    0.5,
+                )
+                .normalize();
+            let mut count = vec![0u8; near_dirs.len()];
+            let mut at_near = vec![false; near_dirs.len()];
+            for &[lo, hi] in &runs.runs[a as usize..b as usize] {
+                for g in lo..hi {
+                    let l = offsets.iter().rposition(|&o| o <= g).unwrap();
+                    let idx = (g - offsets[l]) as usize;
+                    coarse_seen |= l == 3;
+                    let span = 1usize << (2 * l);
+                    for d in idx * span..(idx + 1) * span {
+                        count[d] += 1;
+                        at_near[d] = l == 0;
+                    }
+                }
+            }
+            for (d, dir) in near_dirs.iter().enumerate() {
+                let angle = centre.dot(*dir).clamp(-1.0, 1.0).acos();
+                assert!(count[d] <= 1, "tile {k}: texel {d} twice");
+                if angle < std::f64::consts::FRAC_PI_2 - 0.4 {
+                    assert_eq!(count[d], 1, "tile {k}: texel {d} at {angle} missing");
+                }
+                if angle < level.cone {
+                    assert!(at_near[d], "tile {k}: texel {d} in the cone not at near");
+                }
+            }
+        }
+        assert!(coarse_seen, "the coarsest ring is never used");
     }
 }

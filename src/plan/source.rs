@@ -9,7 +9,7 @@
 
 use crate::math::direction::{cube_texel_direction, equirect_texel_direction, CubeFace};
 use crate::math::solid_angle::{cube_texel_solid_angle, equirect_texel_solid_angle};
-use crate::plan::fast::{source_index, FastLevel, FastPlan};
+use crate::plan::fast::{source_index, FastPlan};
 use crate::texture::equirect::LUMINANCE;
 use crate::texture::{Cubemap, Equirect};
 use glam::DVec3;
@@ -81,10 +81,13 @@ impl SourceSet {
     }
 }
 
-/// The box-filtered source cubes, largest first.
+/// The box-filtered source cubes, largest first, and all of them concatenated in that
+/// order (what the kernels sum, by the runs of `plan::fast::TileRuns`).
 #[derive(Clone, Debug)]
 pub struct SourcePyramid {
     levels: Vec<SourceSet>,
+    all: SourceSet,
+    sizes: Vec<u32>,
 }
 
 impl SourcePyramid {
@@ -103,7 +106,29 @@ impl SourcePyramid {
             }
             cube = merge_2x2(&cube);
         }
-        SourcePyramid { levels }
+        let mut all = SourceSet::default();
+        for l in &levels {
+            for c in 0..3 {
+                all.dir[c].extend_from_slice(&l.dir[c]);
+                all.weighted[c].extend_from_slice(&l.weighted[c]);
+            }
+            all.omega.extend_from_slice(&l.omega);
+        }
+        let sizes = levels.iter().map(|l| l.size).collect();
+        SourcePyramid { levels, all, sizes }
+    }
+
+    /// Every level's texels, concatenated largest first (at `plan::fast::level_offsets`
+    /// of [`SourcePyramid::sizes`]).
+    #[must_use]
+    pub fn all(&self) -> &SourceSet {
+        &self.all
+    }
+
+    /// The face sizes of the levels, largest first.
+    #[must_use]
+    pub fn sizes(&self) -> &[u32] {
+        &self.sizes
     }
 
     /// Every level, largest first.
@@ -125,17 +150,6 @@ impl SourcePyramid {
     #[must_use]
     pub fn level(&self, size: u32) -> &SourceSet {
         &self.levels[self.level_index(size)]
-    }
-
-    /// Near-level texels per far-level texel of a mip's split (f^2), from the sizes the
-    /// pyramid actually holds.
-    #[must_use]
-    pub fn children(&self, fast: &FastLevel) -> u32 {
-        let (near, far) = (
-            self.level(fast.near_size).size,
-            self.level(fast.far_size).size,
-        );
-        (near / far.max(1)).max(1).pow(2)
     }
 }
 

@@ -24,45 +24,38 @@ pub fn area_resample(probe: &Equirect, size: u32) -> Cubemap {
 /// |z| beyond which a texel is integrated by sub-cells (phi degenerates at the poles).
 const POLAR_Z: f64 = 0.995;
 
-/// The texel's footprint in (phi - phi0, z - z0), clipped against the probe's texel
-/// grid: calls `add(probe texel index, solid angle)` per overlapped texel and returns the
+/// The (phi, z) of a direction.
+fn phi_z(d: glam::DVec3) -> (f64, f64) {
+    (d.z.atan2(d.x), d.y / d.length())
+}
+
+/// The texel's footprint polygon, its points `raw` in (phi, z) (taken relative to the
+/// first, phi unwrapped), clipped against the probe's texel grid: calls `add(probe texel index, solid angle)` per overlapped texel and returns the
 /// probe columns and rows it spans, `[c0, c1, r0, r1]` (columns unwrapped). `None` (and
 /// no call) where the polygon is not used.
 fn polygon_overlaps<const N: usize>(
     probe: &Equirect,
-    corners: [(f64, f64); 4],
-    face: CubeFace,
-    segments: u32,
+    raw: &[(f64, f64)],
     row_cos: &[f64],
     mut add: impl FnMut(usize, f64),
 ) -> Option<[i64; 4]> {
     let (w, h) = (probe.width, probe.height);
-    let k = segments.clamp(1, 16) as usize;
     let mut pts = [(0.0f64, 0.0f64); 64];
-    let (mut phi0, mut z0) = (0.0, 0.0);
-    for e in 0..4 {
-        let (a, b) = (corners[e], corners[(e + 1) % 4]);
-        for s in 0..k {
-            let t = s as f64 / k as f64;
-            let d = face.direction(a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1));
-            let z = d.y / d.length();
-            if z.abs() > POLAR_Z {
-                return None;
-            }
-            let mut phi = d.z.atan2(d.x);
-            if e == 0 && s == 0 {
-                (phi0, z0) = (phi, z);
-            }
-            // Unwrap across phi = +-pi.
-            if phi - phi0 > PI {
-                phi -= 2.0 * PI;
-            } else if phi - phi0 < -PI {
-                phi += 2.0 * PI;
-            }
-            pts[e * k + s] = (phi - phi0, z - z0);
+    let (phi0, z0) = raw[0];
+    for (p, &(mut phi, z)) in pts.iter_mut().zip(raw) {
+        if z.abs() > POLAR_Z {
+            return None;
         }
+        // Unwrap across phi = +-pi.
+        if phi - phi0 > PI {
+            phi -= 2.0 * PI;
+        } else if phi - phi0 < -PI {
+            phi += 2.0 * PI;
+        }
+        *p = (phi - phi0, z - z0);
     }
-    let poly = Polygon::<N>::new(&pts[..4 * k]);
+    let k4 = raw.len();
+    let poly = Polygon::<N>::new(&pts[..k4]);
     let (mut p_lo, mut p_hi, mut z_lo, mut z_hi) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for &(p, z) in &poly.v[..poly.n] {
         (p_lo, p_hi, z_lo, z_hi) = (p_lo.min(p), p_hi.max(p), z_lo.min(z), z_hi.max(z));
@@ -222,6 +215,21 @@ fn resample_texels(
         .map(|r| (PI * f64::from(r) / f64::from(probe.height)).cos())
         .collect();
     let locator = EquirectLocator::new(probe.width, probe.height);
+    // (phi, z) of every face's texel corners, (size + 1)^2 per face, when level 0 takes
+    // 1 chord per edge (what every texel's polygon would compute for its 4 corners).
+    let corner_table: Vec<(f64, f64)> = if rule.segments == 1 && which.is_none() {
+        let s1 = size + 1;
+        let tc = |k: u32| 2.0 * f64::from(k) / f64::from(size) - 1.0;
+        (0..6 * s1 * s1)
+            .into_par_iter()
+            .map(|k| {
+                let face = CubeFace::ALL[(k / (s1 * s1)) as usize];
+                phi_z(face.direction(tc(k % s1), tc((k / s1) % s1)))
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
     let texel = |k: u32| {
         let face = CubeFace::from_index((k / (size * size)) as usize).unwrap_or(CubeFace::PosX);
         let (i, j) = (k % size, (k / size) % size);
@@ -252,14 +260,34 @@ fn resample_texels(
             (tc(i + 1), tc(j + 1)),
             (tc(i), tc(j + 1)),
         ];
-        let polygon = |segments: u32, sum: &mut ([f64; 3], [f64; 3], f64)| match segments {
-            0 => None,
-            1 | 2 => polygon_overlaps::<16>(probe, corners, face, segments, &row_cos, |x, dw| {
-                add(sum, x, dw);
-            }),
-            _ => polygon_overlaps::<80>(probe, corners, face, segments, &row_cos, |x, dw| {
-                add(sum, x, dw);
-            }),
+        let polygon = |segments: u32, sum: &mut ([f64; 3], [f64; 3], f64)| {
+            if segments == 0 {
+                return None;
+            }
+            // The polygon's points: 1 chord per edge reads the face's shared corner
+            // table (the same values as computed here, once per node instead of 4x).
+            let k = segments.clamp(1, 16) as usize;
+            let mut raw = [(0.0f64, 0.0f64); 64];
+            if k == 1 && !corner_table.is_empty() {
+                let (f, s1) = (face.index(), size as usize + 1);
+                let at = |a: u32, b: u32| corner_table[(f * s1 + b as usize) * s1 + a as usize];
+                raw[..4].copy_from_slice(&[at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)]);
+            } else {
+                for e in 0..4 {
+                    let (a, b) = (corners[e], corners[(e + 1) % 4]);
+                    for s in 0..k {
+                        let t = s as f64 / k as f64;
+                        raw[e * k + s] =
+                            phi_z(face.direction(a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1)));
+                    }
+                }
+            }
+            let raw = &raw[..4 * k];
+            if k <= 2 {
+                polygon_overlaps::<16>(probe, raw, &row_cos, |x, dw| add(sum, x, dw))
+            } else {
+                polygon_overlaps::<80>(probe, raw, &row_cos, |x, dw| add(sum, x, dw))
+            }
         };
         if let Some(span) = polygon(rule.segments, &mut sum) {
             // Near a bright texel the chords' error is weighted by its radiance: again

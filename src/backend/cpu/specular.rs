@@ -13,7 +13,7 @@
 
 use crate::backend::cpu::resample::area_resample_masked;
 use crate::math::direction::{cube_texel_direction, CubeFace};
-use crate::plan::fast::{index_runs, tiles_per_side, AreaRule, FastLevel, FastPlan, TILE};
+use crate::plan::fast::{tiles_per_side, AreaRule, FastLevel, FastPlan, TileRuns, TILE};
 use crate::plan::source::{SourcePyramid, SourceSet};
 use crate::plan::specular::SpecularLevel;
 use crate::texture::{Cubemap, Equirect};
@@ -67,17 +67,10 @@ impl Kernel {
         (1.0 - q).max(0.0) / (t * t)
     }
 
-    /// Adds `src[lo..hi]` (weights times `mask`, when `MASKED`) into `acc`: whole chunks
-    /// lane by lane, the rest into the first lanes, so the order is fixed per texel.
+    /// Adds `src[lo..hi]` into `acc`: whole chunks lane by lane, the rest into the first
+    /// lanes, so the order is fixed per texel.
     #[inline(always)]
-    fn sum<const MASKED: bool>(
-        &self,
-        src: &SourceSet,
-        lo: usize,
-        hi: usize,
-        mask: &[f32],
-        acc: &mut Acc,
-    ) {
+    fn sum(&self, src: &SourceSet, lo: usize, hi: usize, acc: &mut Acc) {
         const ZERO: [f32; LANES] = [0.0; LANES];
         // Fixed-size views keep the lane loop free of bounds checks, so it vectorises.
         let chunk = |v: &[f32], k: usize| -> [f32; LANES] {
@@ -100,12 +93,8 @@ impl Kernel {
                 chunk(&src.weighted[1], k),
                 chunk(&src.weighted[2], k),
             );
-            let m = if MASKED { chunk(mask, k) } else { ZERO };
             for l in 0..LANES {
-                let mut kw = self.weight(x[l], y[l], z[l]);
-                if MASKED {
-                    kw *= m[l];
-                }
+                let kw = self.weight(x[l], y[l], z[l]);
                 acc.den[l] += kw * w[l];
                 acc.num[0][l] += kw * r[l];
                 acc.num[1][l] += kw * g[l];
@@ -114,10 +103,7 @@ impl Kernel {
             k += LANES;
         }
         for (l, i) in (whole..hi).enumerate() {
-            let mut kw = self.weight(src.dir[0][i], src.dir[1][i], src.dir[2][i]);
-            if MASKED {
-                kw *= mask[i];
-            }
+            let kw = self.weight(src.dir[0][i], src.dir[1][i], src.dir[2][i]);
             acc.den[l] += kw * src.omega[i];
             for c in 0..3 {
                 acc.num[c][l] += kw * src.weighted[c][i];
@@ -171,7 +157,37 @@ fn resolve(main: &Acc, sparse: &Acc) -> [f32; 3] {
     }
 }
 
-/// One specular mip >= 1 by the fast plan.
+/// Sums every tile's runs of the pyramid (and the sparse set) with the kernel of
+/// `a2`, `c` into a cube of `size`.
+fn sum_runs(
+    pyramid: &SourcePyramid,
+    sun: &SourceSet,
+    size: u32,
+    runs: &TileRuns,
+    a2: f32,
+    c: f32,
+) -> Cubemap {
+    let all = pyramid.all();
+    cube_from_tiles(size, |tile, dirs| {
+        let [a, b] = runs.tiles[tile];
+        let tile_runs = &runs.runs[a as usize..b as usize];
+        dirs.iter()
+            .map(|&r| {
+                let kernel = Kernel { r, a2, c };
+                let mut acc = Acc::default();
+                for &[lo, hi] in tile_runs {
+                    kernel.sum(all, lo as usize, hi as usize, &mut acc);
+                }
+                let mut extra = Acc::default();
+                kernel.sum(sun, 0, sun.len(), &mut extra);
+                resolve(&acc, &extra)
+            })
+            .collect()
+    })
+}
+
+/// One specular mip >= 1 by the fast plan: every tile sums its quadtree cut of the
+/// pyramid (`FastLevel::tile_runs`).
 #[must_use]
 pub fn prefilter_level(
     pyramid: &SourcePyramid,
@@ -179,62 +195,17 @@ pub fn prefilter_level(
     level: &SpecularLevel,
     fast: &FastLevel,
 ) -> Cubemap {
-    let near = pyramid.level(fast.near_size);
-    let far = pyramid.level(fast.far_size);
-    let children = pyramid.children(fast) as usize;
-    let sets = fast.tile_near_sets(level.size);
+    let runs = fast.tile_runs(level.size, pyramid.sizes());
     let a2 = (level.alpha * level.alpha) as f32;
-    cube_from_tiles(level.size, |tile, dirs| {
-        // Far: every coarse texel outside the tile's near set. Near: the children of the
-        // coarse texels in it, which are consecutive runs in the Morton layout.
-        let mut mask = vec![1.0f32; far.len()];
-        for &c in &sets[tile] {
-            mask[c as usize] = 0.0;
-        }
-        let runs: Vec<(usize, usize)> = index_runs(&sets[tile])
-            .iter()
-            .map(|r| (r[0] as usize * children, r[1] as usize * children))
-            .collect();
-        let far_mask = (sets[tile].len() < far.len()).then_some(&mask[..]);
-        dirs.iter()
-            .map(|&r| {
-                let kernel = Kernel {
-                    r,
-                    a2,
-                    c: 0.5 * (1.0 - a2),
-                };
-                let mut acc = Acc::default();
-                if let Some(m) = far_mask {
-                    kernel.sum::<true>(far, 0, far.len(), m, &mut acc);
-                }
-                for &(lo, hi) in &runs {
-                    kernel.sum::<false>(near, lo, hi, &[], &mut acc);
-                }
-                let mut extra = Acc::default();
-                kernel.sum::<false>(sun, 0, sun.len(), &[], &mut extra);
-                resolve(&acc, &extra)
-            })
-            .collect()
-    })
+    sum_runs(pyramid, sun, level.size, &runs, a2, 0.5 * (1.0 - a2))
 }
 
-/// Irradiance by the fast plan: the clamped cosine over the whole remainder at
-/// `plan.irradiance_source`, plus the sparse set, normalised by the remainder's weight.
+/// Irradiance by the fast plan: the clamped cosine over the hemisphere of the remainder
+/// at `plan.irradiance_source`, plus the sparse set, normalised by the remainder's weight.
 #[must_use]
 pub fn irradiance(pyramid: &SourcePyramid, sun: &SourceSet, size: u32, plan: &FastPlan) -> Cubemap {
-    let src = pyramid.level(plan.irradiance_source);
-    cube_from_tiles(size, |_, dirs| {
-        dirs.iter()
-            .map(|&r| {
-                let kernel = Kernel { r, a2: 1.0, c: 0.0 };
-                let mut acc = Acc::default();
-                kernel.sum::<false>(src, 0, src.len(), &[], &mut acc);
-                let mut extra = Acc::default();
-                kernel.sum::<false>(sun, 0, sun.len(), &[], &mut extra);
-                resolve(&acc, &extra)
-            })
-            .collect()
-    })
+    let runs = plan.irradiance_level().tile_runs(size, pyramid.sizes());
+    sum_runs(pyramid, sun, size, &runs, 1.0, 0.0)
 }
 
 #[cfg(test)]

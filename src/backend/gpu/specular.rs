@@ -4,7 +4,7 @@
 //! only the finished faces are read back.
 
 use crate::backend::gpu::GpuContext;
-use crate::plan::fast::{index_runs, tiles_per_side, FastLevel, FastPlan};
+use crate::plan::fast::{tiles_per_side, FastLevel, FastPlan, TileRuns};
 use crate::plan::source::{SourcePyramid, SourceSet};
 use crate::plan::specular::SpecularLevel;
 use crate::texture::Cubemap;
@@ -23,8 +23,8 @@ pub struct Params {
     pub size: u32,
     /// Output tiles per face side.
     pub tiles_per_side: u32,
-    /// Near texels per far texel (f^2).
-    pub children: u32,
+    /// Padding.
+    pub pad0: u32,
     /// Texels of the sparse set.
     pub sun_count: u32,
     /// The face of this dispatch.
@@ -64,8 +64,8 @@ fn texels(set: &SourceSet) -> Vec<GpuTexel> {
 
 /// The resident inputs of the specular and irradiance stages.
 pub struct GpuSources {
-    /// In the order of `SourcePyramid::levels` (index with `SourcePyramid::level_index`).
-    levels: Vec<wgpu::Buffer>,
+    /// `SourcePyramid::all`: every level, concatenated largest first.
+    all: wgpu::Buffer,
     sun: wgpu::Buffer,
     sun_count: u32,
     pipeline: wgpu::ComputePipeline,
@@ -77,16 +77,12 @@ impl GpuSources {
     /// # Errors
     /// [`Error::Gpu`] if a buffer exceeds the adapter's limits or the shader fails.
     pub fn new(ctx: &GpuContext, pyramid: &SourcePyramid, sun: &SourceSet) -> Result<Self> {
-        let mut levels = Vec::new();
-        for set in pyramid.levels() {
-            let data = texels(set);
-            ctx.check_binding(
-                "the source pyramid",
-                std::mem::size_of_val(&data[..]) as u64,
-            )?;
-            let buf = super::storage(ctx, "source level", &data);
-            levels.push(buf);
-        }
+        let data = texels(pyramid.all());
+        ctx.check_binding(
+            "the source pyramid",
+            std::mem::size_of_val(&data[..]) as u64,
+        )?;
+        let all = super::storage(ctx, "source pyramid", &data);
         let sun_data = texels(sun);
         ctx.check_binding(
             "the sparse set",
@@ -95,7 +91,7 @@ impl GpuSources {
         let sun_buf = super::storage(ctx, "sparse set", &sun_data);
         let pipeline = super::pipeline(ctx, "specular")?;
         Ok(GpuSources {
-            levels,
+            all,
             sun: sun_buf,
             sun_count: sun.len() as u32,
             pipeline,
@@ -103,52 +99,25 @@ impl GpuSources {
     }
 }
 
-/// Far runs (the complement of the near set) and near runs of every tile, as the shader
-/// reads them: per tile [far_start, far_end, near_start, near_end) into `runs`.
-fn tile_runs(sets: &[Vec<u32>], far_count: u32) -> (Vec<[u32; 4]>, Vec<[u32; 2]>) {
-    let mut tiles = Vec::with_capacity(sets.len());
-    let mut runs: Vec<[u32; 2]> = Vec::new();
-    for near in sets {
-        let far_start = runs.len() as u32;
-        let mut next = 0u32;
-        for &c in near {
-            if c > next {
-                runs.push([next, c]);
-            }
-            next = c + 1;
-        }
-        if next < far_count {
-            runs.push([next, far_count]);
-        }
-        let near_start = runs.len() as u32;
-        runs.extend(index_runs(near));
-        tiles.push([far_start, near_start, near_start, runs.len() as u32]);
-    }
-    if runs.is_empty() {
-        runs.push([0, 0]);
-    }
-    (tiles, runs)
-}
-
-/// One dispatch set: every face of a cube of `size`, summed over `far` / `near`.
-#[allow(clippy::too_many_arguments, reason = "the shader's bindings, one each")]
+/// One dispatch set: every face of a cube of `size`, each tile summed over its runs.
 fn run_cube(
     ctx: &GpuContext,
     src: &GpuSources,
     size: u32,
     a2: f32,
     c: f32,
-    far: &wgpu::Buffer,
-    near: &wgpu::Buffer,
-    children: u32,
-    sets: &[Vec<u32>],
-    far_count: u32,
+    tile_runs: &TileRuns,
 ) -> Result<Cubemap> {
     let tps = tiles_per_side(size);
-    let (tiles, runs) = tile_runs(sets, far_count);
+    let tiles = &tile_runs.tiles;
+    let mut runs = tile_runs.runs.clone();
+    // Bindings may not be empty.
+    if runs.is_empty() {
+        runs.push([0, 0]);
+    }
     let face_bytes = u64::from(size) * u64::from(size) * 16;
     ctx.check_binding("one output face", face_bytes)?;
-    let tiles_buf = super::storage(ctx, "tile runs", &tiles);
+    let tiles_buf = super::storage(ctx, "tile runs", tiles);
     let runs_buf = super::storage(ctx, "runs", &runs);
     let out = super::output(ctx, "faces", 6 * face_bytes);
     let mut encoder = ctx
@@ -163,7 +132,7 @@ fn run_cube(
             c,
             size,
             tiles_per_side: tps,
-            children,
+            pad0: 0,
             sun_count: src.sun_count,
             face,
             pad: 0,
@@ -180,8 +149,7 @@ fn run_cube(
             &src.pipeline,
             &[
                 ubuf.as_entire_binding(),
-                far.as_entire_binding(),
-                near.as_entire_binding(),
+                src.all.as_entire_binding(),
                 src.sun.as_entire_binding(),
                 tiles_buf.as_entire_binding(),
                 runs_buf.as_entire_binding(),
@@ -212,21 +180,9 @@ pub fn prefilter_level(
     level: &SpecularLevel,
     fast: &FastLevel,
 ) -> Result<Cubemap> {
-    let far_size = pyramid.level(fast.far_size).size;
-    let sets = fast.tile_near_sets(level.size);
+    let runs = fast.tile_runs(level.size, pyramid.sizes());
     let a2 = (level.alpha * level.alpha) as f32;
-    run_cube(
-        ctx,
-        src,
-        level.size,
-        a2,
-        0.5 * (1.0 - a2),
-        &src.levels[pyramid.level_index(fast.far_size)],
-        &src.levels[pyramid.level_index(fast.near_size)],
-        pyramid.children(fast),
-        &sets,
-        6 * far_size * far_size,
-    )
+    run_cube(ctx, src, level.size, a2, 0.5 * (1.0 - a2), &runs)
 }
 
 /// The irradiance (`backend::cpu::specular::irradiance` on the GPU): every texel of the
@@ -241,19 +197,6 @@ pub fn irradiance(
     size: u32,
     plan: &FastPlan,
 ) -> Result<Cubemap> {
-    let n = pyramid.level(plan.irradiance_source).size;
-    let tiles = 6 * tiles_per_side(size).pow(2) as usize;
-    let buf = &src.levels[pyramid.level_index(plan.irradiance_source)];
-    run_cube(
-        ctx,
-        src,
-        size,
-        1.0,
-        0.0,
-        buf,
-        buf,
-        1,
-        &vec![Vec::new(); tiles],
-        6 * n * n,
-    )
+    let runs = plan.irradiance_level().tile_runs(size, pyramid.sizes());
+    run_cube(ctx, src, size, 1.0, 0.0, &runs)
 }
