@@ -95,3 +95,108 @@ fn texel_error(texels: impl Iterator<Item = (f64, [f64; 3], [f64; 3])>) -> CubeE
         max_ratio,
     }
 }
+
+/// Differences of two 8-bit images, per pixel the largest channel difference in 8-bit
+/// levels, over the pixels a group is given for.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImageDiff {
+    /// Pixels compared.
+    pub pixels: usize,
+    /// Largest per-pixel difference.
+    pub max: u8,
+    /// Mean per-pixel difference.
+    pub mean: f64,
+    /// Median, 95th and 99th percentile.
+    pub p50: u8,
+    /// See `p50`.
+    pub p95: u8,
+    /// See `p50`.
+    pub p99: u8,
+    /// Per group: (pixels, mean, p95, max).
+    pub groups: Vec<(usize, f64, u8, u8)>,
+}
+
+impl ImageDiff {
+    /// The fraction of compared pixels (`group` not `None`) whose difference exceeds
+    /// `levels`.
+    #[must_use]
+    pub fn over(&self, per_pixel: &[u8], group: &[Option<usize>], levels: u8) -> f64 {
+        let n = per_pixel
+            .iter()
+            .zip(group)
+            .filter(|(&d, g)| g.is_some() && d > levels)
+            .count();
+        n as f64 / self.pixels.max(1) as f64
+    }
+}
+
+/// Per-pixel difference (largest channel, 8-bit levels) of two RGB images of the same
+/// size.
+///
+/// # Panics
+/// If the sizes differ (a programming error; callers check the decoded sizes).
+#[must_use]
+pub fn pixel_differences(got: &[u8], want: &[u8]) -> Vec<u8> {
+    assert_eq!(got.len(), want.len(), "compared images differ in size");
+    got.chunks_exact(3)
+        .zip(want.chunks_exact(3))
+        .map(|(g, w)| (0..3).map(|c| g[c].abs_diff(w[c])).max().unwrap_or(0))
+        .collect()
+}
+
+/// Statistics of `per_pixel` (from [`pixel_differences`]) over the pixels whose
+/// `group` is `Some(k)` (`None`: not compared, e.g. near a silhouette), overall and per
+/// group `0..groups`.
+#[must_use]
+pub fn image_diff(per_pixel: &[u8], group: &[Option<usize>], groups: usize) -> ImageDiff {
+    let stats = |v: &mut Vec<u8>| -> (usize, f64, u8, u8, u8, u8) {
+        if v.is_empty() {
+            return (0, 0.0, 0, 0, 0, 0);
+        }
+        v.sort_unstable();
+        let q = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
+        let mean = v.iter().map(|&d| f64::from(d)).sum::<f64>() / v.len() as f64;
+        (v.len(), mean, q(0.5), q(0.95), q(0.99), v[v.len() - 1])
+    };
+    let mut all = Vec::new();
+    let mut by = vec![Vec::new(); groups];
+    for (&d, g) in per_pixel.iter().zip(group) {
+        if let Some(k) = *g {
+            all.push(d);
+            if let Some(b) = by.get_mut(k) {
+                b.push(d);
+            }
+        }
+    }
+    let (pixels, mean, p50, p95, p99, max) = stats(&mut all);
+    ImageDiff {
+        pixels,
+        max,
+        mean,
+        p50,
+        p95,
+        p99,
+        groups: by
+            .iter_mut()
+            .map(|v| {
+                let (n, mean, _, p95, _, max) = stats(v);
+                (n, mean, p95, max)
+            })
+            .collect(),
+    }
+}
+
+/// A picture of `per_pixel`: the difference times 8 in grey, red where it exceeds
+/// `levels`, dark blue where not compared.
+#[must_use]
+pub fn diff_picture(per_pixel: &[u8], group: &[Option<usize>], levels: u8) -> Vec<u8> {
+    per_pixel
+        .iter()
+        .zip(group)
+        .flat_map(|(&d, g)| match g {
+            None => [0, 0, 48],
+            Some(_) if d > levels => [255, 40, 40],
+            Some(_) => [d.saturating_mul(8); 3],
+        })
+        .collect()
+}

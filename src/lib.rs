@@ -6,8 +6,8 @@
 //! decision: settings, sizes, sample sets, the sparse set and source pyramid),
 //! `backend` (the kernels, CPU and GPU, behind one [`backend::Backend`] value), `bake`
 //! (the driver: a probe file into an output folder), and above it `batch` (jobs files,
-//! parallel and incremental runs, depfiles, Ninja and Slurm) and `bench` (time against
-//! error).
+//! parallel and incremental runs, depfiles, Ninja and Slurm) `bench` (time against
+//! error) and `preview` (a bake rendered on a sphere ladder).
 //! The numeric contract of every output is `docs/conventions.md`.
 
 #![warn(missing_docs)]
@@ -23,6 +23,8 @@ pub mod error;
 pub mod io;
 pub mod math;
 pub mod plan;
+#[cfg(feature = "preview")]
+pub mod preview;
 pub mod texture;
 
 pub use error::{Error, Result};

@@ -190,6 +190,39 @@ pub enum Command {
         #[arg(long, value_enum)]
         backend: Option<BackendChoice>,
     },
+    #[cfg(feature = "preview")]
+    /// Render a bake on the sphere ladder of docs/preview.md (roughness 0..1 x metallic
+    /// 1/0, two diffuse spheres) with the split sum and the bake's own LUT, tone-mapped
+    /// (exposure, clamp, sRGB) and labelled: an 8-bit sRGB PNG.
+    Preview {
+        /// The bake folder (the contract layout: specular.ktx2, irradiance.ktx2 or
+        /// sh9.json, brdf_*.ktx2 / .png).
+        dir: PathBuf,
+        /// Output PNG.
+        #[arg(short = 'o', long)]
+        output: PathBuf,
+        /// Linear scale of the lit radiance before the clamp.
+        #[arg(long, default_value_t = 1.0, value_parser = exposure)]
+        exposure: f64,
+        /// The render alone, without labels (the image engines are compared with).
+        #[arg(long)]
+        bare: bool,
+        /// Also write the scene (camera, spheres, exposure) as JSON, for other renderers.
+        #[arg(long)]
+        scene_json: Option<PathBuf>,
+        /// Compare an engine's screenshot of the scene (8-bit PNG of the bare size) with
+        /// the bare render: prints per-pixel difference statistics (8-bit levels, away
+        /// from silhouettes) as JSON.
+        #[arg(long)]
+        compare: Option<PathBuf>,
+        /// With --compare: write the difference picture here (grey x8, red above
+        /// --levels, blue not compared).
+        #[arg(long, requires = "compare")]
+        diff: Option<PathBuf>,
+        /// With --compare: the per-pixel tolerance in 8-bit levels for --diff's red.
+        #[arg(long, default_value_t = 8, requires = "compare")]
+        levels: u8,
+    },
     #[cfg(feature = "bench")]
     /// Measure time against error: sweep the fast path's knobs over the probes, time
     /// whole bakes (median of --runs after a warm-up) and compare every point with the
@@ -284,5 +317,14 @@ mod tests {
     fn cli_is_well_formed() {
         use clap::CommandFactory;
         Cli::command().debug_assert();
+    }
+}
+
+fn exposure(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("{s:?} is not a number"))?;
+    if v.is_finite() && v > 0.0 && v <= 1e6 {
+        Ok(v)
+    } else {
+        Err(format!("{v} is outside (0, 1e6]"))
     }
 }

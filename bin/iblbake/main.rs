@@ -230,6 +230,19 @@ fn run(cli: Cli) -> Result<()> {
             };
             print_stdout(&text)
         }
+        #[cfg(feature = "preview")]
+        Command::Preview {
+            dir,
+            output,
+            exposure,
+            bare,
+            scene_json,
+            compare,
+            diff,
+            levels,
+        } => preview(
+            &dir, &output, exposure, bare, scene_json, compare, diff, levels,
+        ),
         #[cfg(feature = "bench")]
         Command::Bench {
             probes,
@@ -529,4 +542,61 @@ fn print_stdout(text: &str) -> Result<()> {
     out.write_all(text.as_bytes())
         .and_then(|()| out.flush())
         .context("writing to stdout")
+}
+
+#[cfg(feature = "preview")]
+#[allow(clippy::too_many_arguments)]
+fn preview(
+    dir: &std::path::Path,
+    output: &std::path::Path,
+    exposure: f64,
+    bare: bool,
+    scene_json: Option<std::path::PathBuf>,
+    compare: Option<std::path::PathBuf>,
+    diff: Option<std::path::PathBuf>,
+    levels: u8,
+) -> Result<()> {
+    use iblbake::io::{atomic::write_atomic, png};
+    use iblbake::preview::Scene;
+    check_output_folder(output)?;
+    let scene = Scene::standard(exposure);
+    let img = iblbake::preview::preview(dir, exposure, !bare)?;
+    write_atomic(output, &png::encode_rgb8(img.width, img.height, &img.rgb)?)?;
+    if let Some(path) = scene_json {
+        write_atomic(&path, (scene.to_json() + "\n").as_bytes())?;
+    }
+    if let Some(shot) = compare {
+        let bytes = std::fs::read(&shot).with_context(|| shot.display().to_string())?;
+        let (w, h, got) = png::decode_rgb8(&shot, &bytes)?;
+        if (w, h) != (scene.width, scene.height) {
+            anyhow::bail!(
+                "{}: {w}x{h}, the scene is {}x{}",
+                shot.display(),
+                scene.width,
+                scene.height
+            );
+        }
+        let want = if bare {
+            img.rgb
+        } else {
+            iblbake::preview::preview(dir, exposure, false)?.rgb
+        };
+        let c = iblbake::preview::compare::compare(&scene, &got, &want, levels);
+        let stats = &c.stats;
+        if let Some(path) = diff {
+            write_atomic(&path, &png::encode_rgb8(w, h, &c.picture)?)?;
+        }
+        let text = serde_json::json!({
+            "pixels": stats.pixels, "max": stats.max, "mean": stats.mean,
+            "p50": stats.p50, "p95": stats.p95, "p99": stats.p99,
+            "over_levels": c.over, "levels": levels,
+            "groups": stats.groups.iter().enumerate().map(|(k, g)| serde_json::json!({
+                "group": scene.spheres.get(k).map_or("background".to_string(),
+                    |s| format!("{} r={}", s.kind, s.roughness)),
+                "pixels": g.0, "mean": g.1, "p95": g.2, "max": g.3,
+            })).collect::<Vec<_>>(),
+        });
+        print_stdout(&(serde_json::to_string_pretty(&text)? + "\n"))?;
+    }
+    Ok(())
 }

@@ -7,6 +7,7 @@ pub mod dds;
 pub mod exr;
 pub mod hdr;
 pub mod ktx2;
+pub mod ktx2_read;
 pub mod limits;
 pub mod output_set;
 pub mod png;
