@@ -11,6 +11,9 @@ command -v ninja >/dev/null || need_apt+=(ninja-build)
 # The one-node Slurm cluster of the batch round-trip test (scripts/slurm-cluster.sh).
 { [ -x /usr/sbin/slurmctld ] && [ -x /usr/sbin/slurmd ] && command -v sbatch >/dev/null; } || need_apt+=(slurm-wlm)
 { [ -x /usr/sbin/munged ] && [ -x /usr/sbin/mungekey ]; } || need_apt+=(munge)
+# Headless Chromium for the engine proof (tests/browser.rs): Debian's, never a browser
+# a test tool downloads. WebGL2 runs on its bundled SwiftShader.
+[ -x /usr/bin/chromium ] || need_apt+=(chromium)
 if [ ${#need_apt[@]} -gt 0 ]; then
   echo "test.sh: installing ${need_apt[*]}" >&2
   apt-get update -qq && apt-get install -y -qq --no-install-recommends "${need_apt[@]}" >/dev/null
@@ -20,6 +23,11 @@ if ! python3 -c 'import OpenImageIO, numpy' 2>/dev/null; then
   python3 -m pip install -q openimageio numpy
 fi
 bash scripts/build-ktx2check.sh
+# The engines (three.js, Babylon.js, X3DOM) and playwright-core, exactly as locked.
+if ! (cd tests/browser && npm ls --silent >/dev/null 2>&1); then
+  echo "test.sh: npm ci in tests/browser" >&2
+  (cd tests/browser && npm ci --no-audit --no-fund --silent)
+fi
 # Missing outside tools fail the tests instead of skipping them.
 export IBLBAKE_REQUIRE_TOOLS=1
 cargo test --locked
