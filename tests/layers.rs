@@ -10,7 +10,7 @@ const LAYERS: [&[&str]; 7] = [
     &["plan"],
     &["backend"],
     &["bake"],
-    &["bench", "batch"],
+    &["bench", "batch", "preview"],
 ];
 
 fn rank(module: &str) -> Option<usize> {

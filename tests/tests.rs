@@ -13,6 +13,7 @@ mod gpu;
 mod layers;
 mod level0;
 mod lut;
+mod preview;
 mod probes;
 mod scene;
 mod stress;

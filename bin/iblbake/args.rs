@@ -294,6 +294,15 @@ pub fn parse_size(s: &str, max: u32) -> Result<(u32, u32), String> {
     }
 }
 
+fn exposure(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("{s:?} is not a number"))?;
+    if v.is_finite() && v > 0.0 && v <= 1e6 {
+        Ok(v)
+    } else {
+        Err(format!("{v} is outside (0, 1e6]"))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -317,14 +326,5 @@ mod tests {
     fn cli_is_well_formed() {
         use clap::CommandFactory;
         Cli::command().debug_assert();
-    }
-}
-
-fn exposure(s: &str) -> Result<f64, String> {
-    let v: f64 = s.parse().map_err(|_| format!("{s:?} is not a number"))?;
-    if v.is_finite() && v > 0.0 && v <= 1e6 {
-        Ok(v)
-    } else {
-        Err(format!("{v} is outside (0, 1e6]"))
     }
 }

@@ -18,6 +18,9 @@ pub enum Diffuse {
     Sh9([[f64; 3]; 9]),
 }
 
+/// A split-sum LUT: width (NdotV) x height (roughness), (A, B) per texel, row 0 first.
+pub type Lut = (u32, u32, Vec<[f32; 2]>);
+
 /// A bake, ready to shade with.
 #[derive(Clone, Debug)]
 pub struct Bake {
@@ -27,8 +30,8 @@ pub struct Bake {
     pub mapping: RoughnessMapping,
     /// I(n).
     pub diffuse: Diffuse,
-    /// The split-sum LUT: width (NdotV) x height (roughness), (A, B) per texel.
-    pub lut: (u32, u32, Vec<[f32; 2]>),
+    /// The split-sum LUT.
+    pub lut: Lut,
     /// The LUT's file, for the report.
     pub lut_file: PathBuf,
 }
@@ -112,7 +115,7 @@ pub fn load(dir: &Path) -> Result<Bake> {
     })
 }
 
-fn load_lut(dir: &Path, variant: &str) -> Result<((u32, u32, Vec<[f32; 2]>), PathBuf)> {
+fn load_lut(dir: &Path, variant: &str) -> Result<(Lut, PathBuf)> {
     let ktx = dir.join(format!("brdf_{variant}.ktx2"));
     if ktx.exists() {
         let img = ktx2_read::decode(&ktx, &read(&ktx)?)?;

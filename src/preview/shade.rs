@@ -11,7 +11,7 @@
 //! out      = sRGB_OETF(clamp(exposure (specular + diffuse), 0, 1))
 //! ```
 
-use super::load::{Bake, Diffuse};
+use super::load::{Bake, Diffuse, Lut};
 use super::scene::{tone_map, Scene};
 use crate::io::ktx2_read::KtxImage;
 use crate::math::direction::direction_to_cube;
@@ -74,7 +74,7 @@ pub fn sample_cube(cube: &KtxImage, d: DVec3, lod: f64) -> [f64; 3] {
 /// Bilinear LUT lookup at (NdotV, r), texel centres at (i + 0.5) / N (contract,
 /// "Split-sum BRDF look-up table"), clamped to the edge texels.
 #[must_use]
-pub fn sample_lut(lut: &(u32, u32, Vec<[f32; 2]>), n_dot_v: f64, r: f64) -> [f64; 2] {
+pub fn sample_lut(lut: &Lut, n_dot_v: f64, r: f64) -> [f64; 2] {
     let (w, h, t) = lut;
     let x = (n_dot_v * f64::from(*w) - 0.5).clamp(0.0, f64::from(*w - 1));
     let y = (r * f64::from(*h) - 0.5).clamp(0.0, f64::from(*h - 1));
