@@ -4,6 +4,7 @@ mod util;
 
 mod bake;
 mod batch;
+mod browser;
 mod cli;
 mod corpus;
 mod faults;
@@ -17,3 +18,4 @@ mod preview;
 mod probes;
 mod scene;
 mod stress;
+mod targets;

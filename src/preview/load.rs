@@ -65,6 +65,7 @@ pub fn load(dir: &Path) -> Result<Bake> {
     let mapping = match mapping_text.split_whitespace().next() {
         Some("linear") => RoughnessMapping::Linear,
         Some("filament") => RoughnessMapping::Filament,
+        Some("babylon") => RoughnessMapping::Babylon,
         _ => {
             return Err(invalid(
                 &spec_path,

@@ -20,16 +20,11 @@ use crate::plan::specular::RoughnessMapping;
 use glam::DVec3;
 use rayon::prelude::*;
 
-/// The mip (fractional) that holds perceptual roughness `r` in a chain of `levels`,
-/// the inverse of the bake's mapping.
+/// The mip (fractional) that holds perceptual roughness `r` in `cube`, the inverse of
+/// the bake's mapping (`plan::specular::RoughnessMapping::lod`).
 #[must_use]
-pub fn lod(mapping: RoughnessMapping, r: f64, levels: usize) -> f64 {
-    let top = levels.saturating_sub(1) as f64;
-    let r = r.clamp(0.0, 1.0);
-    match mapping {
-        RoughnessMapping::Linear => r * top,
-        RoughnessMapping::Filament => r * (2.0 - r) * top,
-    }
+pub fn lod(mapping: RoughnessMapping, r: f64, cube: &KtxImage) -> f64 {
+    mapping.lod(r.clamp(0.0, 1.0), cube.levels.len(), cube.width)
 }
 
 /// Bilinear sample of one face of mip `m` at direction `d`, clamped to the face's edge
@@ -103,7 +98,6 @@ pub fn irradiance(diffuse: &Diffuse, n: DVec3) -> [f64; 3] {
 /// the pixel sees the background.
 #[must_use]
 pub fn render_linear(bake: &Bake, scene: &Scene) -> Vec<Option<[f64; 3]>> {
-    let levels = bake.specular.levels.len();
     (0..scene.width * scene.height)
         .into_par_iter()
         .map(|k| {
@@ -117,7 +111,7 @@ pub fn render_linear(bake: &Bake, scene: &Scene) -> Vec<Option<[f64; 3]>> {
             let pre = sample_cube(
                 &bake.specular,
                 r_dir,
-                lod(bake.mapping, s.roughness, levels),
+                lod(bake.mapping, s.roughness, &bake.specular),
             );
             let [a, b] = sample_lut(&bake.lut, n_dot_v, s.roughness);
             let irr = irradiance(&bake.diffuse, n);

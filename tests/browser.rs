@@ -1,0 +1,225 @@
+//! Proof by rendering in real engines (docs/preview.md): headless Chromium (Debian's,
+//! WebGL2 on SwiftShader) renders the preview scene with three.js from the `three`
+//! target's files as written, and the screenshot must match `iblbake preview` of the
+//! same bake within per-sphere tolerances set by the engine's known shading
+//! differences; the same bake of an x-mirrored probe must fail them.
+//!
+//! Needs node, /usr/bin/chromium (or $CHROMIUM) and `npm ci` in tests/browser/
+//! (scripts/test.sh installs all three); without them SKIPPED, a failure in CI.
+//! `IBLBAKE_DOCS_OUT=docs/targets` keeps the screenshots and difference pictures.
+
+use crate::util::tools::skip;
+use crate::util::{iblbake, test_dir, testdata, write_probe};
+use iblbake::preview::compare::{compare, Comparison};
+use iblbake::preview::scene::Sphere;
+use iblbake::preview::Scene;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn browser_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/browser")
+}
+
+/// node and Chromium and the npm packages, or a loud skip.
+fn tools() -> Option<PathBuf> {
+    let chromium = std::env::var_os("CHROMIUM")
+        .map_or_else(|| PathBuf::from("/usr/bin/chromium"), PathBuf::from);
+    if !chromium.is_file() {
+        return skip(
+            "chromium",
+            "apt-get install chromium (scripts/test.sh does)",
+        );
+    }
+    if Command::new("node").arg("--version").output().is_err() {
+        return skip("node", "install Node.js");
+    }
+    if !browser_dir().join("node_modules/playwright-core").is_dir() {
+        return skip(
+            "the npm packages",
+            "npm ci in tests/browser (scripts/test.sh does)",
+        );
+    }
+    Some(chromium)
+}
+
+/// Renders `engine`'s page from `bake` into `out`.
+fn render(chromium: &Path, engine: &str, bake: &Path, scene: &Path, out: &Path) -> String {
+    let o = Command::new("node")
+        .arg(browser_dir().join("render.mjs"))
+        .args([
+            engine,
+            bake.to_str().unwrap(),
+            scene.to_str().unwrap(),
+            out.to_str().unwrap(),
+        ])
+        .env("CHROMIUM", chromium)
+        .output()
+        .expect("node runs");
+    let log = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(o.status.success(), "{engine} page failed:\n{log}");
+    String::from_utf8_lossy(&o.stdout).trim().to_string()
+}
+
+fn png(p: &Path) -> Vec<u8> {
+    let (_, _, rgb) = iblbake::io::png::decode_rgb8(p, &std::fs::read(p).unwrap()).unwrap();
+    rgb
+}
+
+/// The sunset probe mirrored in x (d -> (-x, y, z)): u' = 1.5 - u, so column
+/// x' = (1.5 W - 1 - x) mod W.
+fn mirrored_probe(to: &Path) {
+    let src = testdata("blender_sunset.hdr");
+    let p = iblbake::io::decode_probe(&src, &std::fs::read(&src).unwrap()).unwrap();
+    let w = p.width as usize;
+    write_probe(to, w, p.height as usize, |x, y| {
+        p.texels[y * w + (3 * w / 2 - 1 - x) % w]
+    });
+}
+
+fn bake(probe: &Path, out: &Path, cwd: &Path, targets: &str) {
+    let o = iblbake(
+        &[
+            "bake",
+            probe.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--size",
+            "64",
+            "--min-face",
+            "8",
+            "--irradiance-size",
+            "16",
+            "--target",
+            targets,
+        ],
+        cwd,
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// Per sphere: (largest mean, largest p95) of the per-pixel difference in 8-bit
+/// levels, or `None` where the engine's shading is not the split sum (reported only).
+/// Derivations in docs/preview.md, "Known shading differences".
+type Bounds = fn(&Sphere) -> Option<(f64, u8)>;
+
+fn three_bounds(s: &Sphere) -> Option<(f64, u8)> {
+    if s.specular_factor == 0.0 {
+        Some((2.0, 4))
+    } else if s.metallic == 0.0 {
+        Some((6.0, 12))
+    } else if s.roughness <= 0.2 {
+        Some((8.0, 24))
+    } else {
+        None // three's multi-scattering: up to 1 / (A + B) brighter
+    }
+}
+
+/// Which checked spheres break their bounds, and a table of every group.
+fn judge(scene: &Scene, c: &Comparison, bounds: Bounds) -> (Vec<String>, String) {
+    let mut broken = Vec::new();
+    let mut table = String::from("group                 pixels   mean   p95   max  bound\n");
+    for (k, &(n, mean, p95, max)) in c.stats.groups.iter().enumerate() {
+        let (name, bound) = match scene.spheres.get(k) {
+            Some(s) => (format!("{} r={}", s.kind, s.roughness), bounds(s)),
+            None => ("background".to_string(), Some((0.0, 0))),
+        };
+        let verdict = match bound {
+            Some((bm, bp)) if mean > bm || p95 > bp => {
+                broken.push(format!("{name}: mean {mean:.2} > {bm} or p95 {p95} > {bp}"));
+                format!("{bm}/{bp} FAIL")
+            }
+            Some((bm, bp)) => format!("{bm}/{bp}"),
+            None => "reported".to_string(),
+        };
+        table += &format!("{name:<20} {n:>7} {mean:>6.2} {p95:>5} {max:>5}  {verdict}\n");
+    }
+    table += &format!(
+        "all compared          {:>6} {:>6.2} p50 {} p95 {} p99 {} max {}\n",
+        c.stats.pixels, c.stats.mean, c.stats.p50, c.stats.p95, c.stats.p99, c.stats.max
+    );
+    (broken, table)
+}
+
+fn keep(name: &str, from: &Path) {
+    if let Some(dir) = std::env::var_os("IBLBAKE_DOCS_OUT") {
+        let dir = PathBuf::from(dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::copy(from, dir.join(name)).unwrap();
+    }
+}
+
+fn write_png(p: &Path, scene: &Scene, rgb: &[u8]) {
+    let bytes = iblbake::io::png::encode_rgb8(scene.width, scene.height, rgb).unwrap();
+    std::fs::write(p, bytes).unwrap();
+}
+
+#[test]
+fn three_renders_the_three_target_like_the_preview_and_a_mirrored_bake_fails() {
+    let Some(chromium) = tools() else { return };
+    let dir = test_dir("browser-three");
+    bake(
+        &testdata("blender_sunset.hdr"),
+        &dir.join("bake"),
+        &dir,
+        "contract,three",
+    );
+    let mirrored = dir.join("mirrored.exr");
+    mirrored_probe(&mirrored);
+    bake(&mirrored, &dir.join("mirrored"), &dir, "three");
+    let o = iblbake(
+        &[
+            "preview",
+            "bake/contract",
+            "-o",
+            "preview.png",
+            "--bare",
+            "--scene-json",
+            "scene.json",
+        ],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let scene = Scene::standard(1.0);
+    let want = png(&dir.join("preview.png"));
+    let levels = 12;
+    let mut verdicts = Vec::new();
+    for (case, bake_dir) in [
+        ("three", dir.join("bake/three")),
+        ("three-mirrored", dir.join("mirrored")),
+    ] {
+        let shot = dir.join(format!("{case}.png"));
+        let info = render(
+            &chromium,
+            "three",
+            &bake_dir,
+            &dir.join("scene.json"),
+            &shot,
+        );
+        let c = compare(&scene, &png(&shot), &want, levels);
+        let (broken, table) = judge(&scene, &c, three_bounds);
+        eprintln!("{case}: {info}\n{table}");
+        let diff = dir.join(format!("{case}-diff.png"));
+        write_png(&diff, &scene, &c.picture);
+        keep(&format!("{case}.png"), &shot);
+        keep(&format!("{case}-diff.png"), &diff);
+        verdicts.push((case, broken));
+    }
+    keep("preview.png", &dir.join("preview.png"));
+    assert!(
+        verdicts[0].1.is_empty(),
+        "three.js differs from the preview: {:?}",
+        verdicts[0].1
+    );
+    // The mirror must be caught, and on every kind of checked sphere.
+    let mirror = &verdicts[1].1;
+    for kind in ["diffuse", "metallic 0", "metallic 1"] {
+        assert!(
+            mirror.iter().any(|b| b.starts_with(kind)),
+            "a mirrored bake passes on {kind}: {mirror:?}"
+        );
+    }
+}
