@@ -157,19 +157,21 @@ fn write_png(p: &Path, scene: &Scene, rgb: &[u8]) {
     std::fs::write(p, bytes).unwrap();
 }
 
-#[test]
-fn three_renders_the_three_target_like_the_preview_and_a_mirrored_bake_fails() {
+/// Bakes the sunset for `target` and its x-mirror, renders both with `engine`, and
+/// requires the first within `bounds` and the second outside them on every kind of
+/// bounded sphere.
+fn prove(engine: &str, target: &str, bounds: Bounds) {
     let Some(chromium) = tools() else { return };
-    let dir = test_dir("browser-three");
+    let dir = test_dir(&format!("browser-{engine}"));
     bake(
         &testdata("blender_sunset.hdr"),
         &dir.join("bake"),
         &dir,
-        "contract,three",
+        &format!("contract,{target}"),
     );
     let mirrored = dir.join("mirrored.exr");
     mirrored_probe(&mirrored);
-    bake(&mirrored, &dir.join("mirrored"), &dir, "three");
+    bake(&mirrored, &dir.join("mirrored"), &dir, target);
     let o = iblbake(
         &[
             "preview",
@@ -187,39 +189,62 @@ fn three_renders_the_three_target_like_the_preview_and_a_mirrored_bake_fails() {
     let want = png(&dir.join("preview.png"));
     let levels = 12;
     let mut verdicts = Vec::new();
-    for (case, bake_dir) in [
-        ("three", dir.join("bake/three")),
-        ("three-mirrored", dir.join("mirrored")),
-    ] {
+    let cases = [
+        (engine.to_string(), dir.join("bake").join(target)),
+        (format!("{engine}-mirrored"), dir.join("mirrored")),
+    ];
+    for (case, bake_dir) in cases {
         let shot = dir.join(format!("{case}.png"));
-        let info = render(
-            &chromium,
-            "three",
-            &bake_dir,
-            &dir.join("scene.json"),
-            &shot,
-        );
+        let info = render(&chromium, engine, &bake_dir, &dir.join("scene.json"), &shot);
         let c = compare(&scene, &png(&shot), &want, levels);
-        let (broken, table) = judge(&scene, &c, three_bounds);
+        let (broken, table) = judge(&scene, &c, bounds);
         eprintln!("{case}: {info}\n{table}");
         let diff = dir.join(format!("{case}-diff.png"));
         write_png(&diff, &scene, &c.picture);
         keep(&format!("{case}.png"), &shot);
         keep(&format!("{case}-diff.png"), &diff);
-        verdicts.push((case, broken));
+        verdicts.push(broken);
     }
     keep("preview.png", &dir.join("preview.png"));
     assert!(
-        verdicts[0].1.is_empty(),
-        "three.js differs from the preview: {:?}",
-        verdicts[0].1
+        verdicts[0].is_empty(),
+        "{engine} differs from the preview: {:?}",
+        verdicts[0]
     );
-    // The mirror must be caught, and on every kind of checked sphere.
-    let mirror = &verdicts[1].1;
+    // The mirror must be caught on every kind of sphere that has a bound.
+    let mirror = &verdicts[1];
     for kind in ["diffuse", "metallic 0", "metallic 1"] {
+        let bounded = scene
+            .spheres
+            .iter()
+            .any(|s| s.kind == kind && bounds(s).is_some());
         assert!(
-            mirror.iter().any(|b| b.starts_with(kind)),
+            !bounded || mirror.iter().any(|b| b.starts_with(kind)),
             "a mirrored bake passes on {kind}: {mirror:?}"
         );
     }
+}
+
+#[test]
+fn three_renders_the_three_target_like_the_preview_and_a_mirrored_bake_fails() {
+    prove("three", "three", three_bounds);
+}
+
+/// Babylon.js 9.37.1: the diffuse spheres (its SH path) and the rough dielectrics are
+/// bounded; its sharp spheres are brighter than the split sum (mean 50-58 levels on
+/// the metals at r <= 0.2, measured 2026-12-15, cause not yet found: docs/preview.md)
+/// and its rough metals have Babylon's energy conservation, so those are reported.
+fn babylon_bounds(s: &Sphere) -> Option<(f64, u8)> {
+    if s.specular_factor == 0.0 {
+        Some((2.0, 4))
+    } else if s.metallic == 0.0 && s.roughness >= 0.4 {
+        Some((6.0, 12))
+    } else {
+        None
+    }
+}
+
+#[test]
+fn babylon_renders_the_babylon_gltf_like_the_preview_where_bounded_and_a_mirrored_bake_fails() {
+    prove("babylon", "babylon", babylon_bounds);
 }

@@ -38,7 +38,9 @@ pub struct Scene {
     pub half_width: f64,
     /// See `half_width`.
     pub half_height: f64,
-    /// Camera position (looking along -Z; only its z matters for an orthographic view).
+    /// Camera position (looking along -Z). Far away, because some engines (Babylon.js)
+    /// take the view vector from the eye position even for an orthographic camera: at
+    /// 1000 units it tilts by at most 0.2 degrees over the scene.
     pub camera_z: f64,
     /// Sphere radius in world units.
     pub radius: f64,
@@ -99,7 +101,7 @@ impl Scene {
             height: (2.0 * half_height * pixels_per_unit) as u32,
             half_width,
             half_height,
-            camera_z: 10.0,
+            camera_z: 1000.0,
             radius: 0.45,
             exposure,
             background: [0.0, 0.0, 0.0],
