@@ -4,6 +4,7 @@ mod util;
 
 mod bake;
 mod batch;
+mod browser;
 mod charlie;
 mod cli;
 mod corpus;
@@ -14,6 +15,8 @@ mod gpu;
 mod layers;
 mod level0;
 mod lut;
+mod preview;
 mod probes;
 mod scene;
 mod stress;
+mod targets;
