@@ -3,7 +3,9 @@
 //! engine loads. The contract target is `bake::write::write_bake`, unchanged.
 
 pub mod babylon;
+pub mod bevy;
 pub mod three;
+pub mod x3dom;
 
 use crate::bake::compute::BakeProducts;
 use crate::bake::write::WrittenFile;
@@ -64,6 +66,8 @@ pub fn write_target(
         }
         Target::Three => three::write(dir, products, settings, backend, source_hash),
         Target::Babylon => babylon::write(dir, products, settings),
+        Target::X3dom => x3dom::write(dir, products, settings),
+        Target::Bevy => bevy::write(dir, products, settings, backend, source_hash),
     }
 }
 
