@@ -62,7 +62,7 @@ pub fn sweep(quick: bool) -> Vec<SweepPoint> {
     for v in [2.0, 3.0, 6.0, 8.0] {
         add(format!("per-lobe={v}"), FastKnobs { per_lobe: v, ..d });
     }
-    for v in [2.0, 4.0, 6.0] {
+    for v in [2.0, 3.0, 4.0, 6.0] {
         add(format!("cone={v}"), FastKnobs { cone_lobes: v, ..d });
     }
     for v in [2, 8] {

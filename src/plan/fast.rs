@@ -97,13 +97,16 @@ impl Preset {
     /// The preset's knobs.
     #[must_use]
     pub fn knobs(self) -> FastKnobs {
-        // Chosen from the measured front (docs/bench/2026-12-13-2cpu-x86_64-sweep): draft
-        // is its fast end, default its knee (the point "segments=1": as accurate as any
-        // point up to 1.3 s, 0.73 s), high its accurate end (the point "min-near=1": the
-        // lowest error measured, at 40 % of the time of the previous high preset).
+        // Re-chosen with the far rings and the bright-stratum metric
+        // (docs/bench/2026-12-15-2cpu-x86_64-rings, its errors; its times were taken on a
+        // machine shared with other jobs, so the cost is also counted as kernel
+        // evaluations, which do not depend on the load): draft stays the fast end (72 M
+        // evaluations at face 256), default is the point "cone=2" (154 M against 245 M
+        // for the previous default, worst mip 0.11-0.12 % on the sunset probe, every mip
+        // under 1 %), high stays the accurate end ("min-near=1" with 2 chords).
         let (per_lobe, cone_lobes, far_ratio, min_near_ratio, segments) = match self {
             Preset::Draft => (2.0, 2.0, 8, 0.0, 1),
-            Preset::Default => (4.0, 3.0, 4, 0.5, 1),
+            Preset::Default => (4.0, 2.0, 4, 0.5, 1),
             Preset::High => (4.0, 3.0, 4, 1.0, 2),
         };
         FastKnobs {

@@ -81,11 +81,10 @@ impl SourceSet {
     }
 }
 
-/// The box-filtered source cubes, largest first, and all of them concatenated in that
-/// order (what the kernels sum, by the runs of `plan::fast::TileRuns`).
+/// The box-filtered source cubes, largest first, concatenated in that order (what the
+/// kernels sum, by the runs of `plan::fast::TileRuns`).
 #[derive(Clone, Debug)]
 pub struct SourcePyramid {
-    levels: Vec<SourceSet>,
     all: SourceSet,
     sizes: Vec<u32>,
 }
@@ -95,27 +94,25 @@ impl SourcePyramid {
     /// `max_size` (the larger levels are not kept), then to 8.
     #[must_use]
     pub fn from_cube(top: &Cubemap, max_size: u32) -> Self {
-        let mut levels = Vec::new();
+        let mut all = SourceSet::default();
+        let mut sizes = Vec::new();
         let mut cube = top.clone();
         loop {
             if cube.size <= max_size.max(8) {
-                levels.push(SourceSet::from_cube(&cube));
+                let l = SourceSet::from_cube(&cube);
+                for c in 0..3 {
+                    all.dir[c].extend_from_slice(&l.dir[c]);
+                    all.weighted[c].extend_from_slice(&l.weighted[c]);
+                }
+                all.omega.extend_from_slice(&l.omega);
+                sizes.push(cube.size);
             }
             if cube.size <= 8 {
                 break;
             }
             cube = merge_2x2(&cube);
         }
-        let mut all = SourceSet::default();
-        for l in &levels {
-            for c in 0..3 {
-                all.dir[c].extend_from_slice(&l.dir[c]);
-                all.weighted[c].extend_from_slice(&l.weighted[c]);
-            }
-            all.omega.extend_from_slice(&l.omega);
-        }
-        let sizes = levels.iter().map(|l| l.size).collect();
-        SourcePyramid { levels, all, sizes }
+        SourcePyramid { all, sizes }
     }
 
     /// Every level's texels, concatenated largest first (at `plan::fast::level_offsets`
@@ -129,27 +126,6 @@ impl SourcePyramid {
     #[must_use]
     pub fn sizes(&self) -> &[u32] {
         &self.sizes
-    }
-
-    /// Every level, largest first.
-    #[must_use]
-    pub fn levels(&self) -> &[SourceSet] {
-        &self.levels
-    }
-
-    /// Index into [`SourcePyramid::levels`] of the level of face size `size` (clamped to
-    /// the sizes kept); the GPU's resident copy is in the same order.
-    #[must_use]
-    pub fn level_index(&self, size: u32) -> usize {
-        let top = self.levels[0].size;
-        let k = (top / size.clamp(8, top)).trailing_zeros() as usize;
-        k.min(self.levels.len() - 1)
-    }
-
-    /// The level of face size `size`.
-    #[must_use]
-    pub fn level(&self, size: u32) -> &SourceSet {
-        &self.levels[self.level_index(size)]
     }
 }
 
