@@ -765,3 +765,57 @@ fn embedded_data_uri_textures_are_decoded() {
     );
     assert_eq!(m.metallic, Range(1.0, 1.0));
 }
+
+#[test]
+fn shrink_is_offered_for_rough_scenes_and_taken_with_the_flag() {
+    let dir = test_dir("scene-shrink");
+    write_mr_png(&dir);
+    let rough = gltf2(
+        &dir,
+        "rough.gltf",
+        json!([{"pbrMetallicRoughness": {"metallicFactor": 1.0, "roughnessFactor": 0.8}}]),
+    );
+    // r = 0.8 reads mips 3-4 (r = 0.75, 1): 4 texels per lobe radius 2 alpha need
+    // faces 8 and 4 there, so face 64 (min face 4) keeps 5 levels and the mapping.
+    let v = plan_json(&rough, &[]);
+    assert_eq!(v["shrink"]["face"], json!(64), "{v}");
+    assert_eq!(v["shrink"]["min_face"], json!(4), "{v}");
+    assert!(v["shrink"]["why"].as_str().unwrap().contains("level 3"));
+    // A scene that reads level 0 cannot shrink; nor with --keep-background.
+    assert_eq!(
+        plan_json(&shared("MetalRoughSpheres"), &[])["shrink"],
+        Value::Null
+    );
+    assert_eq!(
+        plan_json(&rough, &["--keep-background"])["shrink"],
+        Value::Null
+    );
+    let probe = sample_probe(&dir);
+    for (out, extra) in [("big", None), ("small", Some("--shrink"))] {
+        let mut args = vec![
+            "bake",
+            probe.to_str().unwrap(),
+            "-o",
+            out,
+            "--scene",
+            rough.to_str().unwrap(),
+            "--backend",
+            "cpu",
+        ];
+        args.extend(extra);
+        let o = iblbake(&args, &dir);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let (big, _) = levels(&dir.join("big/specular.ktx2"));
+    let (small, _) = levels(&dir.join("small/specular.ktx2"));
+    assert_eq!(big.len(), 5);
+    assert_eq!(small.len(), 5, "the level count stays");
+    assert_eq!(big[0].len(), 6 * 256 * 256 * 4);
+    assert_eq!(small[0].len(), 6 * 64 * 64 * 4, "face 64");
+    // --shrink without --scene is refused.
+    let o = iblbake(
+        &["bake", probe.to_str().unwrap(), "-o", "x", "--shrink"],
+        &dir,
+    );
+    assert!(!o.status.success());
+}

@@ -67,6 +67,10 @@ pub enum Command {
         /// bake computes level 0 exactly in any case: it is the source pass).
         #[arg(long, requires = "scene")]
         keep_background: bool,
+        /// With --scene: take the smaller face the plan offers (`iblbake plan`'s
+        /// "shrink": same level count and mapping, when no material reads level 0).
+        #[arg(long, requires = "scene")]
+        shrink: bool,
         /// How: draft, default or high (the fast path; see README for their measured
         /// error), or reference (f64 brute force over every probe texel; small probes).
         #[arg(long, value_enum, default_value_t = QualityName::Default)]

@@ -75,6 +75,7 @@ fn run(cli: Cli) -> Result<()> {
             outputs,
             scene,
             keep_background,
+            shrink,
             quality,
             sanitize,
             json,
@@ -103,6 +104,7 @@ fn run(cli: Cli) -> Result<()> {
                         outputs.as_deref(),
                         path,
                         keep_background,
+                        shrink,
                     )?;
                     for w in &sb.warnings {
                         say(&format!("iblbake: warning: {w}\n"));
@@ -312,6 +314,13 @@ fn plan_text(p: &ScenePlan) -> String {
         );
     }
     let _ = writeln!(o, "luts:       {}", p.luts.join(", "));
+    if let Some(s) = &p.shrink {
+        let _ = writeln!(
+            o,
+            "shrink:     face {} (min face {}) with bake --shrink: {}",
+            s.face, s.min_face, s.why
+        );
+    }
     for s in &p.skipped {
         let _ = writeln!(o, "skipped:    {}: {}", s.what, s.why);
     }

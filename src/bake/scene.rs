@@ -33,10 +33,22 @@ pub fn scene_bake(
     outputs: Option<&[Output]>,
     scene: &Path,
     keep_background: bool,
+    shrink: bool,
 ) -> Result<SceneBake> {
     let spec = SpecularPlan::new(options.size, options.min_face, options.roughness_map)?;
     let read = read_scene(scene)?;
-    let plan = ScenePlan::new(&read, &spec, keep_background);
+    let mut plan = ScenePlan::new(&read, &spec, keep_background);
+    let mut options = options.clone();
+    if let (true, Some(s)) = (shrink, plan.shrink.clone()) {
+        // The same level count and mapping at the smaller face: the same roughness per
+        // mip, so the same exact levels.
+        options.size = s.face;
+        options.min_face = s.min_face;
+        let spec = SpecularPlan::new(s.face, s.min_face, options.roughness_map)?;
+        plan = ScenePlan::new(&read, &spec, keep_background);
+        plan.shrink = Some(s);
+    }
+    let options = &options;
     let need = plan.bake_outputs();
     let outputs = match outputs {
         None => need.clone(),

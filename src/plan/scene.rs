@@ -57,6 +57,54 @@ pub struct SheenNeed {
     pub files: Vec<String>,
 }
 
+/// A smaller chain the scene allows (`bake --shrink` takes it).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Shrink {
+    /// Level-0 face size.
+    pub face: u32,
+    /// Smallest face (the level count and mapping stay).
+    pub min_face: u32,
+    /// Why it suffices.
+    pub why: String,
+}
+
+/// Source texels per lobe radius a mip needs (the default preset's `per_lobe`,
+/// `plan::fast`): the GGX lobe radius is taken as 2 alpha, the Charlie ring's width as
+/// its peak's distance above the horizon, 2 alpha / (1 + 2 alpha).
+pub const SHRINK_TEXELS_PER_LOBE: f64 = 4.0;
+
+/// The smallest level-0 face (a power of two, at most the chain's) whose mips still
+/// hold `SHRINK_TEXELS_PER_LOBE` texels per lobe radius at every exact level, with the
+/// same level count; `None` when level 0 is read (it is the probe itself).
+fn shrink(spec: &SpecularPlan, ggx: &[usize], charlie: &[usize]) -> Option<Shrink> {
+    if ggx.contains(&0) || charlie.contains(&0) || ggx.is_empty() {
+        return None;
+    }
+    let count = spec.levels.len() as u32;
+    let face = spec.levels[0].size;
+    let texels = |width: f64| {
+        ((SHRINK_TEXELS_PER_LOBE * std::f64::consts::FRAC_PI_2 / width).ceil() as u32)
+            .next_power_of_two()
+    };
+    let mut need = 1u32 << (count - 1);
+    for &m in ggx {
+        need = need.max(texels(2.0 * spec.levels[m].alpha) << m);
+    }
+    for &m in charlie {
+        let a = spec.levels[m].alpha;
+        need = need.max(texels(2.0 * a / (1.0 + 2.0 * a)) << m);
+    }
+    (need < face).then(|| Shrink {
+        face: need,
+        min_face: need >> (count - 1),
+        why: format!(
+            "the finest mip read is level {} (r = {:.3}); at face {need} every read mip still has {SHRINK_TEXELS_PER_LOBE} texels per lobe radius, with the same {count} levels and mapping",
+            ggx.iter().chain(charlie).min().copied().unwrap_or(0),
+            spec.levels[ggx.iter().chain(charlie).min().copied().unwrap_or(0)].perceptual_roughness
+        ),
+    })
+}
+
 /// Something the plan leaves out, and why.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Skip {
@@ -98,6 +146,9 @@ pub struct ScenePlan {
     pub skipped: Vec<Skip>,
     /// The used materials.
     pub materials: Vec<MaterialSummary>,
+    /// A smaller face the scene allows at the same level count and mapping (taken with
+    /// `bake --shrink`), or null.
+    pub shrink: Option<Shrink>,
 }
 
 /// The fractional mip an engine reads for perceptual roughness `r`.
@@ -165,6 +216,7 @@ impl ScenePlan {
                 luts: Vec::new(),
                 skipped,
                 materials,
+                shrink: None,
             };
         }
         // Specular: the base range of every lit material (anisotropy, transmission,
@@ -279,7 +331,13 @@ impl ScenePlan {
             outputs.push("charlie".into());
             luts.push(crate::plan::lut::LutVariant::Charlie.name().into());
         }
+        let shrink = shrink(
+            spec,
+            &exact_levels,
+            sheen.as_ref().map_or(&[][..], |s| &s.exact_levels[..]),
+        );
         ScenePlan {
+            shrink,
             outputs,
             specular: Some(SpecularNeed {
                 roughness: range.unwrap_or(Range::FULL),
