@@ -24,7 +24,7 @@ fn charlie_products(probe: &Equirect, face: u32, backend: &Backend) -> Vec<Cubem
     let (top, _) =
         iblbake::backend::cpu::resample::area_resample_masked(probe, face, None, fast.area);
     let src = backend.sources(&pyramid, &sun).unwrap();
-    let charlie = CharliePlan::new(&plan, pyramid.levels()[0].size, pyramid.levels().len());
+    let charlie = CharliePlan::new(&plan, pyramid.sizes()[0], pyramid.sizes().len());
     charlie
         .levels
         .iter()

@@ -76,6 +76,7 @@ fn run(cli: Cli) -> Result<()> {
             outputs,
             scene,
             keep_background,
+            shrink,
             quality,
             sanitize,
             json,
@@ -109,6 +110,7 @@ fn run(cli: Cli) -> Result<()> {
                         outputs.as_deref(),
                         path,
                         keep_background,
+                        shrink,
                     )?;
                     for w in &sb.warnings {
                         say(&format!("iblbake: warning: {w}\n"));
@@ -331,6 +333,13 @@ fn plan_text(p: &ScenePlan) -> String {
         );
     }
     let _ = writeln!(o, "luts:       {}", p.luts.join(", "));
+    if let Some(s) = &p.shrink {
+        let _ = writeln!(
+            o,
+            "shrink:     face {} (min face {}) with bake --shrink: {}",
+            s.face, s.min_face, s.why
+        );
+    }
     for s in &p.skipped {
         let _ = writeln!(o, "skipped:    {}: {}", s.what, s.why);
     }

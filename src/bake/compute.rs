@@ -181,12 +181,9 @@ pub fn compute(
             };
             if outs.has(Output::Charlie) {
                 let top = level0.as_ref().unwrap_or(&p.specular[0]);
-                let levels = pyramid.levels();
-                let plan = crate::plan::charlie::CharliePlan::new(
-                    &settings.plan,
-                    levels[0].size,
-                    levels.len(),
-                );
+                let sizes = pyramid.sizes();
+                let plan =
+                    crate::plan::charlie::CharliePlan::new(&settings.plan, sizes[0], sizes.len());
                 let charlie = charlie_chain(settings, clock, &mut |m| {
                     backend.charlie_level(&sources, top, &plan.levels[m])
                 })?;

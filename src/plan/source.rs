@@ -122,6 +122,20 @@ impl SourcePyramid {
         &self.all
     }
 
+    /// A copy of level `i`'s texels (largest first; for a kernel that reads one
+    /// whole level, such as the Charlie prefilter).
+    #[must_use]
+    pub fn level(&self, i: usize) -> SourceSet {
+        let offsets = crate::plan::fast::level_offsets(&self.sizes);
+        let (a, b) = (offsets[i] as usize, offsets[i + 1] as usize);
+        SourceSet {
+            size: self.sizes[i],
+            dir: self.all.dir.each_ref().map(|v| v[a..b].to_vec()),
+            weighted: self.all.weighted.each_ref().map(|v| v[a..b].to_vec()),
+            omega: self.all.omega[a..b].to_vec(),
+        }
+    }
+
     /// The face sizes of the levels, largest first.
     #[must_use]
     pub fn sizes(&self) -> &[u32] {

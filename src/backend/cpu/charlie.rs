@@ -44,12 +44,11 @@ pub fn lookup_index(d: [f32; 3], n: u32) -> usize {
 /// the sparse set added to the numerator.
 #[must_use]
 pub fn charlie_texel(
-    pyramid: &SourcePyramid,
+    src: &SourceSet,
     sun: &SourceSet,
     level: &CharlieLevel,
     r: [f32; 3],
 ) -> [f32; 3] {
-    let src = &pyramid.levels()[level.source_level as usize];
     let half_k = level.half_k as f32;
     let mut num = [0.0f32; 3];
     let mut den = 0.0f32;
@@ -102,6 +101,12 @@ pub fn prefilter_charlie(
     level: &CharlieLevel,
 ) -> Cubemap {
     let size = level.size;
+    // The one pyramid level the lobes read (`plan::charlie`); the ring reads `top`.
+    let src = if level.is_ring() {
+        SourceSet::default()
+    } else {
+        pyramid.level(level.source_level as usize)
+    };
     let texels = (0..6 * size * size)
         .into_par_iter()
         .map(|k| {
@@ -111,7 +116,7 @@ pub fn prefilter_charlie(
             if level.is_ring() {
                 ring_texel(top, level, d)
             } else {
-                charlie_texel(pyramid, sun, level, d)
+                charlie_texel(&src, sun, level, d)
             }
         })
         .collect();

@@ -65,7 +65,7 @@ pub fn prefilter_charlie(
     level: &CharlieLevel,
 ) -> Result<Cubemap> {
     let ring = level.is_ring();
-    let set = &pyramid.levels()[level.source_level as usize];
+    let set = &pyramid.level(level.source_level as usize);
     // The ring reads only `top`, the lobes only the level and the sparse set: the
     // unused bindings get one texel.
     let src = if ring {
