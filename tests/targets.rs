@@ -10,6 +10,7 @@ use iblbake::math::direction::direction_to_cube;
 use iblbake::plan::specular::RoughnessMapping;
 use std::path::{Path, PathBuf};
 
+mod sample_viewer;
 mod x3dom;
 
 const SIZE: u32 = 32;

@@ -1,5 +1,7 @@
 //! 16-bit PNG writer for LUTs: R = first channel, G = second, B = 0, each quantised as
-//! round(v * 65535). Metadata goes into tEXt chunks. Never 8-bit.
+//! round(v * 65535). Metadata goes into tEXt chunks. The contract's LUTs are never
+//! 8-bit; [`encode_rg8`] is for an engine target that reads 8 bits (the glTF Sample
+//! Viewer uploads its LUT PNG as `UNSIGNED_BYTE`).
 
 use crate::{Error, Result};
 
@@ -36,6 +38,35 @@ pub fn encode_rg16(
             enc.add_text_chunk(k.clone(), v.clone())
                 .map_err(|e| Error::encode("PNG", e.to_string()))?;
         }
+        let mut w = enc
+            .write_header()
+            .map_err(|e| Error::encode("PNG", e.to_string()))?;
+        w.write_image_data(&data)
+            .map_err(|e| Error::encode("PNG", e.to_string()))?;
+        w.finish()
+            .map_err(|e| Error::encode("PNG", e.to_string()))?;
+    }
+    Ok(out)
+}
+
+/// Encodes a two-channel LUT (values in [0, 1], row 0 first) as 8-bit RGB PNG, each
+/// channel round(v * 255), B = 0.
+///
+/// # Errors
+/// [`Error::Encode`] if a value lies outside [0, 1] or the encoder fails.
+pub fn encode_rg8(width: u32, height: u32, texels: &[[f32; 2]]) -> Result<Vec<u8>> {
+    if let Some(v) = texels.iter().flatten().find(|v| !(0.0..=1.0).contains(*v)) {
+        return Err(Error::encode("PNG", format!("value {v} is outside [0, 1]")));
+    }
+    let data: Vec<u8> = texels
+        .iter()
+        .flat_map(|t| [t[0], t[1], 0.0].map(|v| (f64::from(v) * 255.0).round() as u8))
+        .collect();
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, width, height);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
         let mut w = enc
             .write_header()
             .map_err(|e| Error::encode("PNG", e.to_string()))?;

@@ -29,6 +29,10 @@ pub enum Target {
     /// Bevy (`bevy_pbr` `environment_map.wgsl`): KTX2 cubes mirrored in z, linear
     /// mapping, the irradiance cube as `diffuse_map`.
     Bevy,
+    /// The Khronos glTF Sample Viewer (glTF-Sample-Renderer): GGX and Lambertian KTX2
+    /// cubes turned for its default `u_EnvRotation` (90 degrees about y), the linear
+    /// mapping, and the height-correlated GGX LUT as an 8-bit PNG.
+    SampleViewer,
 }
 
 impl Target {
@@ -41,6 +45,7 @@ impl Target {
             Target::Babylon => "babylon",
             Target::X3dom => "x3dom",
             Target::Bevy => "bevy",
+            Target::SampleViewer => "sample-viewer",
         }
     }
 
@@ -62,7 +67,10 @@ impl Target {
             Target::Contract => user,
             // Bevy `environment_map.wgsl` (bevyengine/bevy 0217952):
             // `radiance_level = perceptual_roughness * f32(textureNumLevels(..) - 1u)`.
-            Target::X3dom | Target::Bevy => RoughnessMapping::Linear,
+            // glTF-Sample-Renderer `ibl.glsl` (79f90e2) `getIBLRadianceGGX`: `lod =
+            // roughness * float(u_MipCount - 1)`, u_MipCount = the level count (see
+            // `bake::target::sample_viewer`).
+            Target::X3dom | Target::Bevy | Target::SampleViewer => RoughnessMapping::Linear,
             Target::Three => RoughnessMapping::Filament,
             Target::Babylon => RoughnessMapping::Babylon,
         }
@@ -87,7 +95,8 @@ impl Target {
             // uploads the DDS faces +X..-Z to TEXTURE_CUBE_MAP_POSITIVE_X.. in order
             // (`DDSLoader`: `targets.push(34069)` ..., `tryDDSLoading`: `texImage2D`
             // per face and mip, rows as stored): the contract's orientation.
-            Target::Contract | Target::X3dom => None,
+            // The Sample Viewer turns its lookups instead: [`sample_viewer_lookup`].
+            Target::Contract | Target::X3dom | Target::SampleViewer => None,
             Target::Three | Target::Babylon => Some(Axis::X),
             // Bevy `environment_map.wgsl` (`compute_cubemap_sample_dir` and the
             // single-probe `compute_radiances`): "Cube maps are left-handed so we negate
@@ -105,12 +114,17 @@ impl Target {
     /// `uploadCubeTexture`: any other format goes to `compressedTexSubImage2D`), so its
     /// cubes are RGBA16F, or RGBA32F when asked for; the packed formats become RGBA16F.
     /// X3DOM 1.8.3's `DDSLoader._readFormat` reads float cubes only as FourCC 113
-    /// (RGBA16F) or 116 (RGBA32F): the same rule.
+    /// (RGBA16F) or 116 (RGBA32F): the same rule. The Sample Viewer uploads KTX2 with
+    /// libktx's `glUpload` (`source/ResourceLoader/ktx.js`); RGBA16F/RGBA32F are the
+    /// formats its own filter renders (`ibl_sampler.js` `internalFormat`), so the same
+    /// rule again.
     #[must_use]
     pub fn cube_format(self, user: PixelFormat) -> PixelFormat {
         match (self, user) {
-            (Target::Three | Target::X3dom, PixelFormat::Rgba32f) => PixelFormat::Rgba32f,
-            (Target::Three | Target::X3dom, _) => PixelFormat::Rgba16f,
+            (Target::Three | Target::X3dom | Target::SampleViewer, PixelFormat::Rgba32f) => {
+                PixelFormat::Rgba32f
+            }
+            (Target::Three | Target::X3dom | Target::SampleViewer, _) => PixelFormat::Rgba16f,
             _ => user,
         }
     }
@@ -162,6 +176,18 @@ pub fn mirror_direction(axis: Axis, d: DVec3) -> DVec3 {
         Axis::Y => DVec3::new(d.x, -d.y, d.z),
         Axis::Z => DVec3::new(d.x, d.y, -d.z),
     }
+}
+
+/// The direction the glTF Sample Viewer samples its cubes at for the world direction
+/// `d`, at its default rotation: `u_EnvRotation * d` (`ibl.glsl` `getDiffuseLight`,
+/// `getSpecularSample`), with `u_EnvRotation` = `mat4.rotateY(environmentRotation =
+/// 90 degrees)` (`renderer.js` `applyEnvironmentMap`; `gltf_state.js`
+/// `environmentRotation: 90.0`, "By default the front face of the environment is +Z"),
+/// i.e. (x, y, z) -> (z, y, -x). Exact (a permutation with a sign), so the turned cube
+/// is a permutation of texels.
+#[must_use]
+pub fn sample_viewer_lookup(d: DVec3) -> DVec3 {
+    DVec3::new(d.z, d.y, -d.x)
 }
 
 /// Babylon's SH coefficients (`irradianceCoefficients`) from the contract's `sh`.

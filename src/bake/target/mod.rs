@@ -4,6 +4,7 @@
 
 pub mod babylon;
 pub mod bevy;
+pub mod sample_viewer;
 pub mod three;
 pub mod x3dom;
 
@@ -68,6 +69,7 @@ pub fn write_target(
         Target::Babylon => babylon::write(dir, products, settings),
         Target::X3dom => x3dom::write(dir, products, settings),
         Target::Bevy => bevy::write(dir, products, settings, backend, source_hash),
+        Target::SampleViewer => sample_viewer::write(dir, products, settings, backend, source_hash),
     }
 }
 

@@ -1,0 +1,170 @@
+//! The Khronos glTF Sample Viewer target (KhronosGroup/glTF-Sample-Renderer, files
+//! read at these commits: `source/Renderer/shaders/ibl.glsl` 79f90e2,
+//! `source/Renderer/renderer.js` aa1ab25, `source/ibl_sampler.js` 940ae60,
+//! `source/shaders/ibl_filtering.frag` b79b054, `source/ResourceLoader/ktx.js` a2bbd14,
+//! `resource_loader.js` 742db42, `source/Renderer/webgl.js` 0f98af2).
+//!
+//! What the renderer reads, and so what this target writes:
+//!
+//! - Specular: `getIBLRadianceGGX` samples `u_GGXEnvSampler` at `u_EnvRotation *
+//!   reflect(-v, n)` with `lod = roughness * float(u_MipCount - 1)`; `u_MipCount` is
+//!   `environment.mipCount` (`applyEnvironmentMap`), which the renderer's own filter
+//!   sets to the number of levels it filtered (`mipmapLevels`, level m at roughness
+//!   m / (mipmapLevels - 1), `cubeMapToGGX`). So: the contract's linear chain, with
+//!   `mipCount` = the file's level count (`sample-viewer.json`). (Older versions used
+//!   `r * u_MipCount` with `levels = log2(baseWidth)` from `ktx.js`: the same lod for a
+//!   chain down to 1 x 1, not for ours, which stops at `--min-face`.)
+//! - Orientation: the filter writes face i of a GL cube at the GL direction of each
+//!   texel (`ibl_filtering.frag`: `uvToXYZ`, then `direction.y = -direction.y`, which
+//!   is exactly the GL/Vulkan face rule the contract uses) and uploads face i to
+//!   `TEXTURE_CUBE_MAP_POSITIVE_X + i`; the lookup turns the direction by
+//!   `u_EnvRotation`, 90 degrees about y by default
+//!   ([`crate::plan::target::sample_viewer_lookup`]). The cubes here are the contract's
+//!   turned back, so the default viewer lands on the contract's value.
+//! - Diffuse: `getDiffuseLight(n) = texture(u_LambertianEnvSampler, u_EnvRotation * n)`,
+//!   used as `f_diffuse = getDiffuseLight(n) * baseColor.rgb` (`pbr.frag`), no 1/pi;
+//!   the filter's Lambertian cube is the cosine-weighted mean of L ("lambertian /=
+//!   MATH_PI; the below operations cancel each other out"), i.e. (1/pi) Integral L
+//!   (n.l): the contract's I(n), as is.
+//! - LUT: `getIBLGGXFresnel` reads `texture(u_GGXLUT, vec2(NdotV, roughness)).rg` as
+//!   (A scale, B bias); the renderer's own LUT (`ibl_filtering.frag` `LUT`) is the
+//!   height-correlated Smith GGX pair (`V_SmithGGXCorrelated`, alpha = r^2) at texel
+//!   centres, row 0 = roughness 0: the contract's `smith-correlated` LUT. A PNG is
+//!   uploaded with `UNPACK_FLIP_Y_WEBGL = false` (first PNG row = t = 0, roughness 0) as
+//!   `RGBA` / `UNSIGNED_BYTE` (linear: `gltfTextureInfo(.., linear = true)`), so
+//!   `lut_ggx.png` is 8-bit RGB, R = A, G = B, rows as the contract's.
+//! - Containers: KTX2 through libktx's `glUpload` (`ktx.js`), RGBA16F or RGBA32F.
+//!
+//! The renderer at these commits filters an `.hdr` panorama itself
+//! (`_loadEnvironmentFromPanorama`); its prefiltered-KTX2 loading
+//! (`lambertian/diffuse.ktx2`, `ggx/specular.ktx2`, `charlie/sheen.ktx2`, the
+//! glTF-Sample-Environments layout) is commented out there, so an application loads
+//! these files into an `environment` itself, as `sample-viewer.json` says.
+
+use crate::bake::compute::BakeProducts;
+use crate::bake::write::{cube_metadata, write_cube, write_file, WrittenFile};
+use crate::math::direction::{cube_texel_direction, direction_to_cube_texel, CubeFace};
+use crate::plan::lut::LutPlan;
+use crate::plan::settings::BakeSettings;
+use crate::plan::target::{sample_viewer_lookup, Target};
+use crate::texture::{BrdfLut, Cubemap, LutVariant};
+use crate::{Error, Result};
+use glam::DVec3;
+use std::path::Path;
+
+/// The cube the default Sample Viewer must be given: the texel at direction e holds
+/// `cube`'s value at R^-1 e, R = [`sample_viewer_lookup`], so its lookup at R d reads
+/// the contract's value at d. R maps texel centres onto texel centres (a quarter
+/// turn about y), so this is a permutation of texels.
+#[must_use]
+pub fn turned(cube: &Cubemap) -> Cubemap {
+    let n = cube.size;
+    let mut out = Cubemap::new(n);
+    for face in CubeFace::ALL {
+        for j in 0..n {
+            for i in 0..n {
+                let e = cube_texel_direction(face, i, j, n);
+                // R^-1 (x, y, z) = (-z, y, x).
+                let d = DVec3::new(-e.z, e.y, e.x);
+                debug_assert!((sample_viewer_lookup(d) - e).length() < 1e-12);
+                let (f, si, sj) = direction_to_cube_texel(d, n);
+                let k = out.index(face, i, j);
+                out.texels[k] = cube.get(f, si, sj);
+            }
+        }
+    }
+    out
+}
+
+/// The height-correlated GGX LUT the viewer reads: the bake's, if it made one, else
+/// built here at the bake's LUT size.
+fn ggx_lut(products: &BakeProducts, settings: &BakeSettings) -> Result<BrdfLut> {
+    if let Some(l) = products
+        .luts
+        .iter()
+        .find(|l| l.variant == LutVariant::SmithCorrelated)
+    {
+        return Ok(l.clone());
+    }
+    let n = settings
+        .luts
+        .first()
+        .map_or(crate::plan::lut::DEFAULT_SIZE, |p| p.width);
+    let plan = LutPlan::new(n, n, LutVariant::SmithCorrelated)?;
+    Ok(crate::backend::cpu::brdf_lut::brdf_lut(&plan))
+}
+
+/// Writes the Sample Viewer files into `dir`.
+///
+/// # Errors
+/// [`Error::InvalidParameter`] without the specular and irradiance cubes,
+/// [`Error::Io`], [`Error::Encode`].
+pub fn write(
+    dir: &Path,
+    products: &BakeProducts,
+    settings: &BakeSettings,
+    backend: &str,
+    source_hash: &str,
+) -> Result<(Vec<WrittenFile>, Vec<String>)> {
+    let (Some(irr), false) = (&products.irradiance, products.specular.is_empty()) else {
+        return Err(Error::invalid(
+            "--target",
+            "sample-viewer",
+            "needs the specular and irradiance outputs (the viewer binds both cubes)",
+        ));
+    };
+    let plan = &settings.plan;
+    let note = "glTF Sample Viewer: turned for u_EnvRotation = rotateY(90 deg) (value at d is the contract's at (-z, y, x))";
+    let format = Target::SampleViewer.cube_format(settings.format);
+    let mut warnings = Vec::new();
+    let mut files = Vec::new();
+    let mut meta = cube_metadata("specular", settings, backend, source_hash);
+    meta.insert(
+        "iblbake.roughness.mapping".into(),
+        format!("{} ({})", plan.mapping.name(), plan.mapping.formula()),
+    );
+    meta.insert("iblbake.roughness.per_mip".into(), plan.roughness_list());
+    meta.insert("iblbake.target".into(), note.into());
+    let chain: Vec<Cubemap> = products.specular.iter().map(turned).collect();
+    files.push(write_cube(
+        dir,
+        "specular.ktx2",
+        &chain,
+        format,
+        meta,
+        &mut warnings,
+    )?);
+    let mut meta = cube_metadata("irradiance", settings, backend, source_hash);
+    meta.insert("iblbake.target".into(), note.into());
+    files.push(write_cube(
+        dir,
+        "diffuse.ktx2",
+        &[turned(irr)],
+        format,
+        meta,
+        &mut warnings,
+    )?);
+    let lut = ggx_lut(products, settings)?;
+    let png = crate::io::png::encode_rg8(lut.width, lut.height, &lut.texels)?;
+    files.push(write_file(dir, "lut_ggx.png", &png)?);
+    // TODO(charlie branch): when the contract products carry the Charlie (sheen) cube,
+    // write it turned like the others as `sheen.ktx2` (the viewer's
+    // `u_CharlieEnvSampler`, same lod and rotation) and list it below. Not written
+    // today: the viewer then has no sheen IBL from these files.
+    let manifest = serde_json::json!({
+        "generator": crate::PRODUCER,
+        "renderer": "KhronosGroup/glTF-Sample-Renderer (ibl.glsl 79f90e2, renderer.js aa1ab25, ibl_sampler.js 940ae60)",
+        "environmentRotation": 90.0,
+        "mipCount": chain.len(),
+        "ggx": {"file": "specular.ktx2", "samplesEnvironmentsPath": "<env>/ggx/specular.ktx2", "uniform": "u_GGXEnvSampler"},
+        "lambertian": {"file": "diffuse.ktx2", "samplesEnvironmentsPath": "<env>/lambertian/diffuse.ktx2", "uniform": "u_LambertianEnvSampler"},
+        "ggxLut": {"file": "lut_ggx.png", "uniform": "u_GGXLUT", "variant": "smith-correlated", "channels": "R = A (scale), G = B (bias), 8-bit linear", "rows": "first row roughness 0; x = NdotV"},
+        "charlie": null,
+        "note": "Load the cubes with KtxDecoder.loadKtxFromUri into environment.specularEnvMap / diffuseEnvMap, the LUT as environment.lut (linear), and set environment.mipCount = mipCount (not ktx.js's log2(width)). Made for the viewer's default environment rotation (90 degrees); at another rotation the environment turns with it.",
+    });
+    let mut text = serde_json::to_string_pretty(&manifest)
+        .map_err(|e| Error::encode("JSON", e.to_string()))?;
+    text.push('\n');
+    files.push(write_file(dir, "sample-viewer.json", text.as_bytes())?);
+    Ok((files, warnings))
+}
