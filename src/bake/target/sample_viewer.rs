@@ -160,7 +160,7 @@ pub fn write(
         "lambertian": {"file": "diffuse.ktx2", "samplesEnvironmentsPath": "<env>/lambertian/diffuse.ktx2", "uniform": "u_LambertianEnvSampler"},
         "ggxLut": {"file": "lut_ggx.png", "uniform": "u_GGXLUT", "variant": "smith-correlated", "channels": "R = A (scale), G = B (bias), 8-bit linear", "rows": "first row roughness 0; x = NdotV"},
         "charlie": null,
-        "note": "Load the cubes with KtxDecoder.loadKtxFromUri into environment.specularEnvMap / diffuseEnvMap, the LUT as environment.lut (linear), and set environment.mipCount = mipCount (not ktx.js's log2(width)). Made for the viewer's default environment rotation (90 degrees); at another rotation the environment turns with it.",
+        "note": "Load each cube as a KTX2 gltfImage + gltfTexture (GL.TEXTURE_CUBE_MAP) for environment.specularEnvMap and environment.diffuseEnvMap, as the commented-out block in resource_loader.js (_loadEnvironmentFromPanorama) does, the LUT as a linear PNG texture for environment.lut, and set environment.mipCount = mipCount (not ktx.js's levels = log2(width)). Made for the viewer's default environmentRotation (90 degrees); at another rotation the environment turns with it.",
     });
     let mut text = serde_json::to_string_pretty(&manifest)
         .map_err(|e| Error::encode("JSON", e.to_string()))?;
