@@ -10,6 +10,8 @@ use iblbake::math::direction::direction_to_cube;
 use iblbake::plan::specular::RoughnessMapping;
 use std::path::{Path, PathBuf};
 
+mod x3dom;
+
 const SIZE: u32 = 32;
 const MIN_FACE: u32 = 4;
 
@@ -63,7 +65,11 @@ fn ktx_levels(path: &Path) -> Levels {
     let v = ktx_values(path);
     let mut out = Vec::new();
     let mut at = 0;
-    let mut n = SIZE as usize;
+    let bytes = std::fs::read(path).unwrap();
+    let mut n = ::ktx2::Reader::new(&bytes[..])
+        .unwrap()
+        .header()
+        .pixel_width as usize;
     while at < v.len() {
         let len = 6 * n * n * 4;
         out.push(
@@ -87,7 +93,7 @@ fn gpu_sample(levels: &Levels, d: DVec3, lod: f64) -> [f64; 3] {
     let m0 = lod.floor() as usize;
     let t = lod - lod.floor();
     let bil = |m: usize| {
-        let n = (SIZE as usize >> m).max(1);
+        let n = face_of(&levels[m]);
         let (face, a, b) = direction_to_cube(d);
         let x = ((a + 1.0) * 0.5 * n as f64 - 0.5).clamp(0.0, (n - 1) as f64);
         let y = ((b + 1.0) * 0.5 * n as f64 - 0.5).clamp(0.0, (n - 1) as f64);
@@ -109,10 +115,16 @@ fn gpu_sample(levels: &Levels, d: DVec3, lod: f64) -> [f64; 3] {
     std::array::from_fn(|c| a[c] * (1.0 - t) + b[c] * t)
 }
 
+/// The face size of one level of [`Levels`].
+fn face_of(level: &[[f64; 3]]) -> usize {
+    ((level.len() / 6) as f64).sqrt().round() as usize
+}
+
 /// The contract's value at (d, r): its cube sampled at d, at the LOD its recorded
 /// mapping gives r (docs/conventions.md, "Specular cube").
 fn contract_at(levels: &Levels, mapping: RoughnessMapping, d: DVec3, r: f64) -> [f64; 3] {
-    gpu_sample(levels, d, mapping.lod(r, levels.len(), SIZE))
+    let face = face_of(&levels[0]) as u32;
+    gpu_sample(levels, d, mapping.lod(r, levels.len(), face))
 }
 
 /// Directions spread over the sphere (a Fibonacci spiral) and roughnesses 0..1.
@@ -152,10 +164,23 @@ fn bakes() -> &'static PathBuf {
         bake(
             &p,
             &dir.join("all"),
-            &["--target", "contract,three,babylon"],
+            &["--target", "contract,three,babylon,bevy"],
         );
         bake(&p, &dir.join("linear"), &[]);
         bake(&p, &dir.join("filament"), &["--roughness-map", "filament"]);
+        // X3DOM's seven-level chain needs a 64 face: the target and the contract at it.
+        for (out, extra) in [
+            ("x3dom", &["--target", "x3dom"][..]),
+            ("x3dom-contract", &["--min-face", "1"][..]),
+            ("x3dom-short", &[][..]),
+        ] {
+            let o = dir.join(out);
+            let mut args = vec!["bake", p.to_str().unwrap(), "-o", o.to_str().unwrap()];
+            args.extend_from_slice(&["--size", "64", "--quality", "draft"]);
+            args.extend_from_slice(extra);
+            let r = iblbake(&args, Path::new(env!("CARGO_MANIFEST_DIR")));
+            assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        }
         // f32, so that the RGBD check below quantises the very values the target did.
         bake(
             &p,
@@ -467,7 +492,7 @@ fn contract_target_is_unchanged_and_sets_list_every_file() {
             "--quality",
             "draft",
             "--target",
-            "contract,three,babylon",
+            "contract,three,babylon,bevy",
             "--incremental",
             "--json",
         ],
@@ -505,4 +530,42 @@ fn unknown_target_is_one_line_listing_the_valid_ones() {
         err.contains("unreal") && err.contains("contract, three, babylon"),
         "{err}"
     );
+}
+
+/// Bevy's lookups (`bevy_pbr` `environment_map.wgsl`, bevyengine/bevy 0217952,
+/// single-probe `compute_radiances`): `radiance_level = perceptual_roughness *
+/// f32(smallest_specular_mip_level_for_view)` (the level count - 1), then
+/// "Cube maps are left-handed so we negate the z coordinate. radiance_sample_dir.z =
+/// -radiance_sample_dir.z;" before `textureSampleLevel`; the irradiance the same at N,
+/// level 0. (The transform is the identity without a rotation.)
+fn bevy_sample(levels: &Levels, d: DVec3, r: f64) -> [f64; 3] {
+    let top = (levels.len() - 1) as f64;
+    gpu_sample(levels, DVec3::new(d.x, d.y, -d.z), r * top)
+}
+
+#[test]
+fn bevy_samples_the_contract() {
+    let dir = bakes();
+    let spec = ktx_levels(&dir.join("all/bevy/specular.ktx2"));
+    let contract = ktx_levels(&dir.join("linear/specular.ktx2"));
+    let err = worst(
+        |d, r| bevy_sample(&spec, d, r),
+        |d, r| contract_at(&contract, RoughnessMapping::Linear, d, r),
+    );
+    assert!(err < 1e-9, "Bevy lookup against the contract: {err}");
+    let plain = worst(
+        |d, r| bevy_sample(&contract, d, r),
+        |d, r| contract_at(&contract, RoughnessMapping::Linear, d, r),
+    );
+    assert!(
+        plain > 0.2,
+        "an unmirrored cube passes Bevy's lookup: {plain}"
+    );
+    let diffuse = ktx_levels(&dir.join("all/bevy/diffuse.ktx2"));
+    let irr = ktx_levels(&dir.join("linear/irradiance.ktx2"));
+    let err = worst(
+        |d, _| bevy_sample(&diffuse, d, 0.0),
+        |d, _| gpu_sample(&irr, d, 0.0),
+    );
+    assert!(err < 1e-9, "Bevy irradiance against the contract: {err}");
 }
