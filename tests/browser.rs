@@ -1,6 +1,6 @@
 //! Proof by rendering in real engines (docs/preview.md): headless Chromium (Debian's,
-//! WebGL2 on SwiftShader) renders the preview scene with three.js from the `three`
-//! target's files as written, and the screenshot must match `iblbake preview` of the
+//! WebGL2 on SwiftShader) renders the preview scene with three.js, Babylon.js and
+//! X3DOM from their targets' files as written, and each screenshot must match `iblbake preview` of the
 //! same bake within per-sphere tolerances set by the engine's known shading
 //! differences; the same bake of an x-mirrored probe must fail them.
 //!
@@ -157,10 +157,33 @@ fn write_png(p: &Path, scene: &Scene, rgb: &[u8]) {
     std::fs::write(p, bytes).unwrap();
 }
 
+/// What a screenshot goes through before the comparison: the engine's output
+/// encoding mapped to the preview's (docs/preview.md), nothing else.
+type Decode = fn(&mut [u8]);
+
+fn as_written(_: &mut [u8]) {}
+
+/// X3DOM writes `pow(c, 1/2.2)` (its `gammaCorrectionDefault="linear"`), not the
+/// sRGB OETF: each level v is re-encoded as tone_map((v / 255)^2.2), at most one
+/// level of rounding (its curve is steeper than sRGB's below 0.2, so no dark level
+/// is lost).
+fn x3dom_gamma(rgb: &mut [u8]) {
+    let table: Vec<u8> = (0..=255u8)
+        .map(|v| iblbake::preview::scene::tone_map((f64::from(v) / 255.0).powf(2.2), 1.0))
+        .collect();
+    for c in rgb {
+        *c = table[usize::from(*c)];
+    }
+}
+
 /// Bakes the sunset for `target` and its x-mirror, renders both with `engine`, and
 /// requires the first within `bounds` and the second outside them on every kind of
 /// bounded sphere.
 fn prove(engine: &str, target: &str, bounds: Bounds) {
+    prove_decoded(engine, target, bounds, as_written);
+}
+
+fn prove_decoded(engine: &str, target: &str, bounds: Bounds, decode: Decode) {
     let Some(chromium) = tools() else { return };
     let dir = test_dir(&format!("browser-{engine}"));
     bake(
@@ -196,7 +219,9 @@ fn prove(engine: &str, target: &str, bounds: Bounds) {
     for (case, bake_dir) in cases {
         let shot = dir.join(format!("{case}.png"));
         let info = render(&chromium, engine, &bake_dir, &dir.join("scene.json"), &shot);
-        let c = compare(&scene, &png(&shot), &want, levels);
+        let mut got = png(&shot);
+        decode(&mut got);
+        let c = compare(&scene, &got, &want, levels);
         let (broken, table) = judge(&scene, &c, bounds);
         eprintln!("{case}: {info}\n{table}");
         let diff = dir.join(format!("{case}-diff.png"));
@@ -247,4 +272,27 @@ fn babylon_bounds(s: &Sphere) -> Option<(f64, u8)> {
 #[test]
 fn babylon_renders_the_babylon_gltf_like_the_preview_where_bounded_and_a_mirrored_bake_fails() {
     prove("babylon", "babylon", babylon_bounds);
+}
+
+/// X3DOM 1.8.3 (docs/preview.md): its `PhysicalMaterial` is the split sum with F0 =
+/// mix(0.04, base, metallic), F90 = 1, I(n) x base and lod = 6 r, so the dielectrics
+/// (specularFactor 1) and the sharp metals are bounded: 8-bit LUT, one level of gamma
+/// re-encoding, tessellated normals. It has no specularFactor (the diffuse spheres
+/// keep a 0.04 lobe) and its own BRDF table differs from the bake's at high
+/// roughness, so those are reported.
+fn x3dom_bounds(s: &Sphere) -> Option<(f64, u8)> {
+    if s.specular_factor == 0.0 {
+        None // no specularFactor in X3DOM 1.8.3
+    } else if s.metallic == 0.0 {
+        Some((3.0, 6))
+    } else if s.roughness <= 0.2 {
+        Some((8.0, 24))
+    } else {
+        None // x3dom.BRDF_LUT's A + B against the bake's LUT
+    }
+}
+
+#[test]
+fn x3dom_renders_the_x3dom_target_like_the_preview_where_bounded_and_a_mirrored_bake_fails() {
+    prove_decoded("x3dom", "x3dom", x3dom_bounds, x3dom_gamma);
 }
