@@ -230,21 +230,21 @@ fn three_renders_the_three_target_like_the_preview_and_a_mirrored_bake_fails() {
     prove("three", "three", three_bounds);
 }
 
-/// Babylon.js 9.37.1: the diffuse spheres (its SH path) and the rough dielectrics are
-/// bounded; its sharp spheres are brighter than the split sum (mean 50-58 levels on
-/// the metals at r <= 0.2, measured 2026-12-15, cause not yet found: docs/preview.md)
-/// and its rough metals have Babylon's energy conservation, so those are reported.
+/// Babylon.js 9.37.1, with the page's three settings (docs/preview.md: the loader's
+/// cube marked linear, no radiance-irradiance mix, no energy conservation): the split
+/// sum on every sphere. Measured 2026-12-15: diffuse 1.44 / 3, dielectrics 3.37 / 5,
+/// metals 5.58 / 14 (worst mean / p95).
 fn babylon_bounds(s: &Sphere) -> Option<(f64, u8)> {
     if s.specular_factor == 0.0 {
         Some((2.0, 4))
-    } else if s.metallic == 0.0 && s.roughness >= 0.4 {
-        Some((6.0, 12))
+    } else if s.metallic == 0.0 {
+        Some((5.0, 8))
     } else {
-        None
+        Some((8.0, 20))
     }
 }
 
 #[test]
-fn babylon_renders_the_babylon_gltf_like_the_preview_where_bounded_and_a_mirrored_bake_fails() {
+fn babylon_renders_the_babylon_gltf_like_the_preview_and_a_mirrored_bake_fails() {
     prove("babylon", "babylon", babylon_bounds);
 }

@@ -12,6 +12,12 @@
 //! a texture created with `invertY = true` and is drawn into its cube face by the
 //! `rgbdDecode` post-process (`fromRGBD`) with `vUV = position * 0.5 + 0.5`, so the
 //! face's row 0 is the image's last row: the PNG holds each face upside down.
+//!
+//! The loader never sets the cube's `gammaSpace`, so it keeps `BaseTexture`'s default
+//! `true` and `PBRMaterial` linearises the already linear decoded radiance a second
+//! time (`GAMMAREFLECTION`, `pbrBlockReflection`): an application loading `ibl.gltf`
+//! sets `scene.environmentTexture.gammaSpace = false` after the load, as
+//! `tests/browser/pages/babylon.html` does (docs/preview.md).
 
 use crate::bake::compute::BakeProducts;
 use crate::bake::target::engine_chain;
