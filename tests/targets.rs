@@ -11,6 +11,7 @@ use iblbake::plan::specular::RoughnessMapping;
 use std::path::{Path, PathBuf};
 
 mod filament;
+mod sample_viewer;
 mod x3dom;
 
 const SIZE: u32 = 32;

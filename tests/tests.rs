@@ -4,6 +4,8 @@ mod util;
 
 mod bake;
 mod batch;
+mod browser;
+mod charlie;
 mod cli;
 mod corpus;
 mod faults;
@@ -13,6 +15,7 @@ mod gpu;
 mod layers;
 mod level0;
 mod lut;
+mod preview;
 mod probes;
 mod scene;
 mod stress;

@@ -78,6 +78,10 @@ pub enum Command {
         /// bake computes level 0 exactly in any case: it is the source pass).
         #[arg(long, requires = "scene")]
         keep_background: bool,
+        /// With --scene: take the smaller face the plan offers (`iblbake plan`'s
+        /// "shrink": same level count and mapping, when no material reads level 0).
+        #[arg(long, requires = "scene")]
+        shrink: bool,
         /// How: draft, default or high (the fast path; see README for their measured
         /// error), or reference (f64 brute force over every probe texel; small probes).
         #[arg(long, value_enum, default_value_t = QualityName::Default)]
@@ -201,6 +205,39 @@ pub enum Command {
         #[arg(long, value_enum)]
         backend: Option<BackendChoice>,
     },
+    #[cfg(feature = "preview")]
+    /// Render a bake on the sphere ladder of docs/preview.md (roughness 0..1 x metallic
+    /// 1/0, two diffuse spheres) with the split sum and the bake's own LUT, tone-mapped
+    /// (exposure, clamp, sRGB) and labelled: an 8-bit sRGB PNG.
+    Preview {
+        /// The bake folder (the contract layout: specular.ktx2, irradiance.ktx2 or
+        /// sh9.json, brdf_*.ktx2 / .png).
+        dir: PathBuf,
+        /// Output PNG.
+        #[arg(short = 'o', long)]
+        output: PathBuf,
+        /// Linear scale of the lit radiance before the clamp.
+        #[arg(long, default_value_t = 1.0, value_parser = exposure)]
+        exposure: f64,
+        /// The render alone, without labels (the image engines are compared with).
+        #[arg(long)]
+        bare: bool,
+        /// Also write the scene (camera, spheres, exposure) as JSON, for other renderers.
+        #[arg(long)]
+        scene_json: Option<PathBuf>,
+        /// Compare an engine's screenshot of the scene (8-bit PNG of the bare size) with
+        /// the bare render: prints per-pixel difference statistics (8-bit levels, away
+        /// from silhouettes) as JSON.
+        #[arg(long)]
+        compare: Option<PathBuf>,
+        /// With --compare: write the difference picture here (grey x8, red above
+        /// --levels, blue not compared).
+        #[arg(long, requires = "compare")]
+        diff: Option<PathBuf>,
+        /// With --compare: the per-pixel tolerance in 8-bit levels for --diff's red.
+        #[arg(long, default_value_t = 8, requires = "compare")]
+        levels: u8,
+    },
     #[cfg(feature = "bench")]
     /// Measure time against error: sweep the fast path's knobs over the probes, time
     /// whole bakes (median of --runs after a warm-up) and compare every point with the
@@ -218,7 +255,7 @@ pub enum Command {
         /// The presets only (no sweep).
         #[arg(long)]
         quick: bool,
-        /// Skip the scaling series (face 128..1024, probe 512x256..8192x4096).
+        /// Skip the scaling series (face 64..1024, probe 1024x512..8192x4096).
         #[arg(long)]
         no_scaling: bool,
         /// Another iblbake binary to time side by side with this one (as processes).
@@ -269,6 +306,15 @@ pub fn parse_size(s: &str, max: u32) -> Result<(u32, u32), String> {
             let n = parse(s)?;
             Ok((n, n))
         }
+    }
+}
+
+fn exposure(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("{s:?} is not a number"))?;
+    if v.is_finite() && v > 0.0 && v <= 1e6 {
+        Ok(v)
+    } else {
+        Err(format!("{v} is outside (0, 1e6]"))
     }
 }
 

@@ -76,6 +76,7 @@ fn run(cli: Cli) -> Result<()> {
             outputs,
             scene,
             keep_background,
+            shrink,
             quality,
             sanitize,
             json,
@@ -96,7 +97,7 @@ fn run(cli: Cli) -> Result<()> {
                 irradiance_size,
                 roughness_map,
                 format,
-                outputs: outputs.clone().unwrap_or_else(|| Output::ALL.to_vec()),
+                outputs: outputs.clone().unwrap_or_else(|| Output::DEFAULT.to_vec()),
                 quality: quality.into(),
                 sanitize,
                 targets,
@@ -109,6 +110,7 @@ fn run(cli: Cli) -> Result<()> {
                         outputs.as_deref(),
                         path,
                         keep_background,
+                        shrink,
                     )?;
                     for w in &sb.warnings {
                         say(&format!("iblbake: warning: {w}\n"));
@@ -125,9 +127,6 @@ fn run(cli: Cli) -> Result<()> {
                         }
                         return Ok(());
                     };
-                    if sb.plan.sheen.is_some() {
-                        say("iblbake: warning: the scene has sheen: the Charlie cube and Charlie LUT its plan lists are not baked yet\n");
-                    }
                     (settings, sb.inputs)
                 }
             };
@@ -236,6 +235,19 @@ fn run(cli: Cli) -> Result<()> {
             };
             print_stdout(&text)
         }
+        #[cfg(feature = "preview")]
+        Command::Preview {
+            dir,
+            output,
+            exposure,
+            bare,
+            scene_json,
+            compare,
+            diff,
+            levels,
+        } => preview(
+            &dir, &output, exposure, bare, scene_json, compare, diff, levels,
+        ),
         #[cfg(feature = "bench")]
         Command::Bench {
             probes,
@@ -313,9 +325,21 @@ fn plan_text(p: &ScenePlan) -> String {
     }
     let _ = writeln!(o, "irradiance: {}\nsh:         {}", p.irradiance, p.sh);
     if let Some(s) = &p.sheen {
-        let _ = writeln!(o, "sheen:      charlie cube, roughness {}", r(s.roughness));
+        let _ = writeln!(
+            o,
+            "sheen:      charlie.ktx2 (Charlie cube), roughness {}, exact levels {:?}; brdf_charlie.png (Charlie LUT)",
+            r(s.roughness),
+            s.exact_levels
+        );
     }
     let _ = writeln!(o, "luts:       {}", p.luts.join(", "));
+    if let Some(s) = &p.shrink {
+        let _ = writeln!(
+            o,
+            "shrink:     face {} (min face {}) with bake --shrink: {}",
+            s.face, s.min_face, s.why
+        );
+    }
     for s in &p.skipped {
         let _ = writeln!(o, "skipped:    {}: {}", s.what, s.why);
     }
@@ -535,4 +559,61 @@ fn print_stdout(text: &str) -> Result<()> {
     out.write_all(text.as_bytes())
         .and_then(|()| out.flush())
         .context("writing to stdout")
+}
+
+#[cfg(feature = "preview")]
+#[allow(clippy::too_many_arguments)]
+fn preview(
+    dir: &std::path::Path,
+    output: &std::path::Path,
+    exposure: f64,
+    bare: bool,
+    scene_json: Option<std::path::PathBuf>,
+    compare: Option<std::path::PathBuf>,
+    diff: Option<std::path::PathBuf>,
+    levels: u8,
+) -> Result<()> {
+    use iblbake::io::{atomic::write_atomic, png};
+    use iblbake::preview::Scene;
+    check_output_folder(output)?;
+    let scene = Scene::standard(exposure);
+    let img = iblbake::preview::preview(dir, exposure, !bare)?;
+    write_atomic(output, &png::encode_rgb8(img.width, img.height, &img.rgb)?)?;
+    if let Some(path) = scene_json {
+        write_atomic(&path, (scene.to_json() + "\n").as_bytes())?;
+    }
+    if let Some(shot) = compare {
+        let bytes = std::fs::read(&shot).with_context(|| shot.display().to_string())?;
+        let (w, h, got) = png::decode_rgb8(&shot, &bytes)?;
+        if (w, h) != (scene.width, scene.height) {
+            anyhow::bail!(
+                "{}: {w}x{h}, the scene is {}x{}",
+                shot.display(),
+                scene.width,
+                scene.height
+            );
+        }
+        let want = if bare {
+            img.rgb
+        } else {
+            iblbake::preview::preview(dir, exposure, false)?.rgb
+        };
+        let c = iblbake::preview::compare::compare(&scene, &got, &want, levels);
+        let stats = &c.stats;
+        if let Some(path) = diff {
+            write_atomic(&path, &png::encode_rgb8(w, h, &c.picture)?)?;
+        }
+        let text = serde_json::json!({
+            "pixels": stats.pixels, "max": stats.max, "mean": stats.mean,
+            "p50": stats.p50, "p95": stats.p95, "p99": stats.p99,
+            "over_levels": c.over, "levels": levels,
+            "groups": stats.groups.iter().enumerate().map(|(k, g)| serde_json::json!({
+                "group": scene.spheres.get(k).map_or("background".to_string(),
+                    |s| format!("{} r={}", s.kind, s.roughness)),
+                "pixels": g.0, "mean": g.1, "p95": g.2, "max": g.3,
+            })).collect::<Vec<_>>(),
+        });
+        print_stdout(&(serde_json::to_string_pretty(&text)? + "\n"))?;
+    }
+    Ok(())
 }

@@ -51,6 +51,58 @@ pub struct SpecularNeed {
 pub struct SheenNeed {
     /// The sheen-roughness range.
     pub roughness: Range,
+    /// The Charlie mips that get the full integral (the rest get the cheap fill).
+    pub exact_levels: Vec<usize>,
+    /// The files it is baked into: the Charlie cube and the Charlie LUT.
+    pub files: Vec<String>,
+}
+
+/// A smaller chain the scene allows (`bake --shrink` takes it).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Shrink {
+    /// Level-0 face size.
+    pub face: u32,
+    /// Smallest face (the level count and mapping stay).
+    pub min_face: u32,
+    /// Why it suffices.
+    pub why: String,
+}
+
+/// Source texels per lobe radius a mip needs (the default preset's `per_lobe`,
+/// `plan::fast`): the GGX lobe radius is taken as 2 alpha, the Charlie ring's width as
+/// its peak's distance above the horizon, 2 alpha / (1 + 2 alpha).
+pub const SHRINK_TEXELS_PER_LOBE: f64 = 4.0;
+
+/// The smallest level-0 face (a power of two, at most the chain's) whose mips still
+/// hold `SHRINK_TEXELS_PER_LOBE` texels per lobe radius at every exact level, with the
+/// same level count; `None` when level 0 is read (it is the probe itself).
+fn shrink(spec: &SpecularPlan, ggx: &[usize], charlie: &[usize]) -> Option<Shrink> {
+    if ggx.contains(&0) || charlie.contains(&0) || ggx.is_empty() {
+        return None;
+    }
+    let count = spec.levels.len() as u32;
+    let face = spec.levels[0].size;
+    let texels = |width: f64| {
+        ((SHRINK_TEXELS_PER_LOBE * std::f64::consts::FRAC_PI_2 / width).ceil() as u32)
+            .next_power_of_two()
+    };
+    let mut need = 1u32 << (count - 1);
+    for &m in ggx {
+        need = need.max(texels(2.0 * spec.levels[m].alpha) << m);
+    }
+    for &m in charlie {
+        let a = spec.levels[m].alpha;
+        need = need.max(texels(2.0 * a / (1.0 + 2.0 * a)) << m);
+    }
+    (need < face).then(|| Shrink {
+        face: need,
+        min_face: need >> (count - 1),
+        why: format!(
+            "the finest mip read is level {} (r = {:.3}); at face {need} every read mip still has {SHRINK_TEXELS_PER_LOBE} texels per lobe radius, with the same {count} levels and mapping",
+            ggx.iter().chain(charlie).min().copied().unwrap_or(0),
+            spec.levels[ggx.iter().chain(charlie).min().copied().unwrap_or(0)].perceptual_roughness
+        ),
+    })
 }
 
 /// Something the plan leaves out, and why.
@@ -94,6 +146,9 @@ pub struct ScenePlan {
     pub skipped: Vec<Skip>,
     /// The used materials.
     pub materials: Vec<MaterialSummary>,
+    /// A smaller face the scene allows at the same level count and mapping (taken with
+    /// `bake --shrink`), or null.
+    pub shrink: Option<Shrink>,
 }
 
 /// The fractional mip an engine reads for perceptual roughness `r` in `plan`'s chain.
@@ -156,6 +211,7 @@ impl ScenePlan {
                 luts: Vec::new(),
                 skipped,
                 materials,
+                shrink: None,
             };
         }
         // Specular: the base range of every lit material (anisotropy, transmission,
@@ -199,11 +255,37 @@ impl ScenePlan {
                 });
             }
         }
-        let sheen = lit_mats
+        // Sheen: the Charlie cube is read at lod(sheenRoughness) through the same
+        // mapping (`getIBLRadianceCharlie`), so its exact mips follow the same rule.
+        let sheen_ranges: Vec<Range> = lit_mats.iter().filter_map(|m| m.sheen_roughness).collect();
+        let sheen = sheen_ranges
             .iter()
-            .filter_map(|m| m.sheen_roughness)
+            .copied()
             .reduce(Range::union)
-            .map(|roughness| SheenNeed { roughness });
+            .map(|roughness| {
+                let exact: BTreeSet<usize> = sheen_ranges
+                    .iter()
+                    .flat_map(|&r| levels_for(spec, r))
+                    .collect();
+                SheenNeed {
+                    roughness,
+                    exact_levels: exact.into_iter().collect(),
+                    files: vec!["charlie.ktx2".into(), "brdf_charlie.png".into()],
+                }
+            });
+        if let Some(s) = &sheen {
+            for (m, l) in spec.levels.iter().enumerate() {
+                if !s.exact_levels.contains(&m) {
+                    skipped.push(Skip {
+                        what: format!("charlie level {m} (r = {:.3})", l.perceptual_roughness),
+                        why: format!(
+                            "no material's sheen roughness reads it (the materials span {}, trilinear neighbours kept); cheap fill: the 2x2 mean of the mip above (or the nearest upsample of the mip below, above the first exact mip)",
+                            fmt_range(s.roughness)
+                        ),
+                    });
+                }
+            }
+        }
         if sheen.is_none() {
             skipped.push(Skip {
                 what: "charlie cube and charlie LUT".into(),
@@ -244,7 +326,13 @@ impl ScenePlan {
             outputs.push("charlie".into());
             luts.push(crate::plan::lut::LutVariant::Charlie.name().into());
         }
+        let shrink = shrink(
+            spec,
+            &exact_levels,
+            sheen.as_ref().map_or(&[][..], |s| &s.exact_levels[..]),
+        );
         ScenePlan {
+            shrink,
             outputs,
             specular: Some(SpecularNeed {
                 roughness: range.unwrap_or(Range::FULL),
@@ -260,14 +348,21 @@ impl ScenePlan {
         }
     }
 
-    /// The `bake` outputs this plan needs (the Charlie cube is not among them: it is
-    /// planned, not baked yet).
+    /// The `bake` outputs this plan needs (`charlie`: the Charlie cube and LUT).
     #[must_use]
     pub fn bake_outputs(&self) -> Vec<Output> {
         Output::ALL
             .into_iter()
             .filter(|o| self.outputs.iter().any(|n| n == o.name()))
             .collect()
+    }
+
+    /// The exact Charlie levels (empty when no material has sheen).
+    #[must_use]
+    pub fn charlie_exact_levels(&self) -> Vec<usize> {
+        self.sheen
+            .as_ref()
+            .map_or_else(Vec::new, |s| s.exact_levels.clone())
     }
 
     /// The exact specular levels (empty when no specular cube is needed).

@@ -9,7 +9,7 @@
 
 use crate::math::direction::{cube_texel_direction, equirect_texel_direction, CubeFace};
 use crate::math::solid_angle::{cube_texel_solid_angle, equirect_texel_solid_angle};
-use crate::plan::fast::{source_index, FastLevel, FastPlan};
+use crate::plan::fast::{source_index, FastPlan};
 use crate::texture::equirect::LUMINANCE;
 use crate::texture::{Cubemap, Equirect};
 use glam::DVec3;
@@ -81,10 +81,12 @@ impl SourceSet {
     }
 }
 
-/// The box-filtered source cubes, largest first.
+/// The box-filtered source cubes, largest first, concatenated in that order (what the
+/// kernels sum, by the runs of `plan::fast::TileRuns`).
 #[derive(Clone, Debug)]
 pub struct SourcePyramid {
-    levels: Vec<SourceSet>,
+    all: SourceSet,
+    sizes: Vec<u32>,
 }
 
 impl SourcePyramid {
@@ -92,50 +94,52 @@ impl SourcePyramid {
     /// `max_size` (the larger levels are not kept), then to 8.
     #[must_use]
     pub fn from_cube(top: &Cubemap, max_size: u32) -> Self {
-        let mut levels = Vec::new();
+        let mut all = SourceSet::default();
+        let mut sizes = Vec::new();
         let mut cube = top.clone();
         loop {
             if cube.size <= max_size.max(8) {
-                levels.push(SourceSet::from_cube(&cube));
+                let l = SourceSet::from_cube(&cube);
+                for c in 0..3 {
+                    all.dir[c].extend_from_slice(&l.dir[c]);
+                    all.weighted[c].extend_from_slice(&l.weighted[c]);
+                }
+                all.omega.extend_from_slice(&l.omega);
+                sizes.push(cube.size);
             }
             if cube.size <= 8 {
                 break;
             }
             cube = merge_2x2(&cube);
         }
-        SourcePyramid { levels }
+        SourcePyramid { all, sizes }
     }
 
-    /// Every level, largest first.
+    /// Every level's texels, concatenated largest first (at `plan::fast::level_offsets`
+    /// of [`SourcePyramid::sizes`]).
     #[must_use]
-    pub fn levels(&self) -> &[SourceSet] {
-        &self.levels
+    pub fn all(&self) -> &SourceSet {
+        &self.all
     }
 
-    /// Index into [`SourcePyramid::levels`] of the level of face size `size` (clamped to
-    /// the sizes kept); the GPU's resident copy is in the same order.
+    /// A copy of level `i`'s texels (largest first; for a kernel that reads one
+    /// whole level, such as the Charlie prefilter).
     #[must_use]
-    pub fn level_index(&self, size: u32) -> usize {
-        let top = self.levels[0].size;
-        let k = (top / size.clamp(8, top)).trailing_zeros() as usize;
-        k.min(self.levels.len() - 1)
+    pub fn level(&self, i: usize) -> SourceSet {
+        let offsets = crate::plan::fast::level_offsets(&self.sizes);
+        let (a, b) = (offsets[i] as usize, offsets[i + 1] as usize);
+        SourceSet {
+            size: self.sizes[i],
+            dir: self.all.dir.each_ref().map(|v| v[a..b].to_vec()),
+            weighted: self.all.weighted.each_ref().map(|v| v[a..b].to_vec()),
+            omega: self.all.omega[a..b].to_vec(),
+        }
     }
 
-    /// The level of face size `size`.
+    /// The face sizes of the levels, largest first.
     #[must_use]
-    pub fn level(&self, size: u32) -> &SourceSet {
-        &self.levels[self.level_index(size)]
-    }
-
-    /// Near-level texels per far-level texel of a mip's split (f^2), from the sizes the
-    /// pyramid actually holds.
-    #[must_use]
-    pub fn children(&self, fast: &FastLevel) -> u32 {
-        let (near, far) = (
-            self.level(fast.near_size).size,
-            self.level(fast.far_size).size,
-        );
-        (near / far.max(1)).max(1).pow(2)
+    pub fn sizes(&self) -> &[u32] {
+        &self.sizes
     }
 }
 
