@@ -49,6 +49,24 @@ pub(crate) fn cube_metadata(
     ])
 }
 
+/// [`cube_metadata`] for a prefiltered chain: plus its roughness mapping and the
+/// perceptual roughness of every mip.
+pub(crate) fn chain_metadata(
+    quantity: &str,
+    settings: &BakeSettings,
+    backend: &str,
+    source_hash: &str,
+) -> BTreeMap<String, String> {
+    let plan = &settings.plan;
+    let mut meta = cube_metadata(quantity, settings, backend, source_hash);
+    meta.insert(
+        "iblbake.roughness.mapping".into(),
+        format!("{} ({})", plan.mapping.name(), plan.mapping.formula()),
+    );
+    meta.insert("iblbake.roughness.per_mip".into(), plan.roughness_list());
+    meta
+}
+
 pub(crate) fn write_cube(
     dir: &Path,
     name: &str,
@@ -126,12 +144,7 @@ pub fn write_bake(
     let mut files = Vec::new();
     let mut warnings = Vec::new();
     if !products.specular.is_empty() {
-        let mut meta = cube_metadata("specular", settings, backend, source_hash);
-        meta.insert(
-            "iblbake.roughness.mapping".into(),
-            format!("{} ({})", plan.mapping.name(), plan.mapping.formula()),
-        );
-        meta.insert("iblbake.roughness.per_mip".into(), plan.roughness_list());
+        let mut meta = chain_metadata("specular", settings, backend, source_hash);
         if let Some(levels) = settings.exact_levels_list() {
             // A scene-aware bake: only these mips hold the GGX integral; the others are
             // the 2 x 2 mean of the mip above (plan::scene, bake::compute).

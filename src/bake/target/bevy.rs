@@ -8,7 +8,7 @@
 
 use crate::bake::compute::BakeProducts;
 use crate::bake::target::engine_chain;
-use crate::bake::write::{cube_metadata, write_cube, write_file, WrittenFile};
+use crate::bake::write::{chain_metadata, cube_metadata, write_cube, write_file, WrittenFile};
 use crate::plan::settings::BakeSettings;
 use crate::plan::target::Target;
 use crate::{Error, Result};
@@ -49,16 +49,10 @@ pub fn write(
             "needs the specular and irradiance outputs (EnvironmentMapLight takes both)",
         ));
     };
-    let plan = &settings.plan;
     let note = "Bevy: mirrored in z (value at d is the contract's at (x, y, -z))";
     let mut warnings = Vec::new();
     let mut files = Vec::new();
-    let mut meta = cube_metadata("specular", settings, backend, source_hash);
-    meta.insert(
-        "iblbake.roughness.mapping".into(),
-        format!("{} ({})", plan.mapping.name(), plan.mapping.formula()),
-    );
-    meta.insert("iblbake.roughness.per_mip".into(), plan.roughness_list());
+    let mut meta = chain_metadata("specular", settings, backend, source_hash);
     meta.insert("iblbake.target".into(), note.into());
     let chain = engine_chain(Target::Bevy, &products.specular);
     let format = Target::Bevy.cube_format(settings.format);

@@ -42,7 +42,7 @@
 //! these files into an `environment` itself, as `sample-viewer.json` says.
 
 use crate::bake::compute::BakeProducts;
-use crate::bake::write::{cube_metadata, write_cube, write_file, WrittenFile};
+use crate::bake::write::{chain_metadata, cube_metadata, write_cube, write_file, WrittenFile};
 use crate::math::direction::{cube_texel_direction, direction_to_cube_texel, CubeFace};
 use crate::plan::lut::LutPlan;
 use crate::plan::settings::BakeSettings;
@@ -113,17 +113,11 @@ pub fn write(
             "needs the specular and irradiance outputs (the viewer binds both cubes)",
         ));
     };
-    let plan = &settings.plan;
     let note = "glTF Sample Viewer: turned for u_EnvRotation = rotateY(90 deg) (value at d is the contract's at (-z, y, x))";
     let format = Target::SampleViewer.cube_format(settings.format);
     let mut warnings = Vec::new();
     let mut files = Vec::new();
-    let mut meta = cube_metadata("specular", settings, backend, source_hash);
-    meta.insert(
-        "iblbake.roughness.mapping".into(),
-        format!("{} ({})", plan.mapping.name(), plan.mapping.formula()),
-    );
-    meta.insert("iblbake.roughness.per_mip".into(), plan.roughness_list());
+    let mut meta = chain_metadata("specular", settings, backend, source_hash);
     meta.insert("iblbake.target".into(), note.into());
     let chain: Vec<Cubemap> = products.specular.iter().map(turned).collect();
     files.push(write_cube(

@@ -11,7 +11,7 @@
 
 use crate::bake::compute::BakeProducts;
 use crate::bake::target::engine_chain;
-use crate::bake::write::{cube_metadata, write_cube, write_file, WrittenFile};
+use crate::bake::write::{chain_metadata, write_cube, write_file, WrittenFile};
 use crate::plan::settings::BakeSettings;
 use crate::plan::target::Target;
 use crate::Result;
@@ -86,13 +86,7 @@ pub fn write(
         return Ok((files, warnings));
     }
     let chain = engine_chain(Target::Three, &products.specular);
-    let mut meta = cube_metadata("specular", settings, backend, source_hash);
-    let plan = &settings.plan;
-    meta.insert(
-        "iblbake.roughness.mapping".into(),
-        format!("{} ({})", plan.mapping.name(), plan.mapping.formula()),
-    );
-    meta.insert("iblbake.roughness.per_mip".into(), plan.roughness_list());
+    let mut meta = chain_metadata("specular", settings, backend, source_hash);
     meta.insert(
         "iblbake.target".into(),
         "three.js r187: mirrored in x (value at d is the contract's at (-x, y, z)); load with three-loader.js".into(),
