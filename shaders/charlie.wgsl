@@ -2,9 +2,11 @@
 // src/plan/charlie.rs). Mips >= 1: per output texel r, sum over the plan's pyramid
 // level of K(mu) (radiance x dw) / sum K(mu) dw, K(mu) = max(mu, 0) (1 - mu)^half_k,
 // mu = r.l, the sparse bright set added to the numerator. Mip 0 (ring = 1): the mean
-// of the specular level 0 along the great circle perpendicular to r (the frame of the
-// Sample Renderer's generateTBN), nearest texel. One invocation per output texel, one
-// dispatch per face.
+// of level 0 along the great circle perpendicular to r (the frame of the Sample
+// Renderer's generateTBN): the rest (level 0 without the sparse set) at points,
+// nearest texel, plus each ring cell's sparse radiance times the circle's exact angle
+// inside it / 2 pi (ring_arc). One invocation per output texel, one dispatch per
+// face.
 
 // Keep in sync: backend::gpu::charlie::Params (#[repr(C)], 32 bytes).
 struct Params {
@@ -12,11 +14,12 @@ struct Params {
     face: u32,
     // Texels of the summed level (mips >= 1) or ring points (mip 0).
     count: u32,
+    // Texels of the sparse set (mips >= 1) or ring cells (mip 0).
     sun_count: u32,
     half_k: f32,
     // 1 on mip 0's ring.
     ring: u32,
-    // Face size of the ring's source (the specular level 0).
+    // Face size of the ring's rest.
     top_size: u32,
     pad: u32,
 }
@@ -31,9 +34,45 @@ struct Texel {
 // The summed pyramid level (mips >= 1).
 @group(0) @binding(1) var<storage, read> src: array<Texel>;
 @group(0) @binding(2) var<storage, read> sun: array<Texel>;
-// The specular level 0, face-major, row-major, RGB + 1 (mip 0).
+// The rest (the probe without the sparse set at the chain's top face), face-major,
+// row-major, RGB + 1 (mip 0).
 @group(0) @binding(3) var<storage, read> top: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read_write> out_face: array<vec4<f32>>;
+// Mip 0's ring cells (plan::charlie::RingCell), 6 per cell: (centre, reach_sin), the
+// four half-space normals (p, 0), (sparse radiance, 0).
+@group(0) @binding(5) var<storage, read> cells: array<vec4<f32>>;
+
+const PI: f32 = 3.14159265358979;
+const TAU: f32 = 6.28318530717959;
+
+// x mod 2 pi in [0, 2 pi) (Rust's rem_euclid).
+fn wrap(x: f32) -> f32 {
+    let r = x - TAU * floor(x / TAU);
+    return select(r, 0.0, r >= TAU);
+}
+
+// backend::cpu::charlie::ring_arc: the angle of the circle {t cos a + b sin a} inside
+// ring cell k, where its four half circles overlap.
+fn ring_arc(t: vec3<f32>, b: vec3<f32>, k: u32) -> f32 {
+    let p0 = cells[6u * k + 1u].xyz;
+    var start = atan2(dot(p0, b), dot(p0, t)) - 0.5 * PI;
+    var len = PI;
+    for (var q = 2u; q < 5u; q = q + 1u) {
+        let p = cells[6u * k + q].xyz;
+        let h = atan2(dot(p, b), dot(p, t)) - 0.5 * PI;
+        let delta = wrap(h - start);
+        if (delta < len) {
+            start = h;
+            len = min(len - delta, PI);
+        } else {
+            len = min(len, delta + PI - TAU);
+        }
+        if (len <= 0.0) {
+            return 0.0;
+        }
+    }
+    return len;
+}
 
 fn to_index(c: f32, ma: f32, n: u32) -> u32 {
     let x = floor((c / ma + 1.0) * 0.5 * f32(n));
@@ -92,7 +131,15 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             let d = t * cos(phi) + b * sin(phi);
             acc = acc + top[lookup_index(d, params.top_size)].xyz;
         }
-        out_face[gid.x] = vec4<f32>(acc / f32(params.count), 1.0);
+        var ring = acc / f32(params.count);
+        for (var k = 0u; k < params.sun_count; k = k + 1u) {
+            let c = cells[6u * k];
+            if (abs(dot(r, c.xyz)) > c.w) {
+                continue;
+            }
+            ring = ring + (ring_arc(t, b, k) / TAU) * cells[6u * k + 5u].xyz;
+        }
+        out_face[gid.x] = vec4<f32>(ring, 1.0);
         return;
     }
     var num = vec3<f32>(0.0);

@@ -1,14 +1,15 @@
 //! The Charlie (sheen) cube against an independent brute-force Charlie prefilter (f64,
-//! every probe texel summed with the normalised kernel at its centre, or on mip 0 a
-//! dense walk of the great circle perpendicular to R), per mip and on both backends;
+//! every probe texel summed with the normalised kernel at its centre, or on mip 0 the
+//! great circle perpendicular to R walked exactly through the probe's texel grid: every
+//! crossing of a meridian or a parallel, sorted), per mip and on both backends;
 //! and the analytic furnace (a constant environment c gives c on every mip).
 
 use crate::gpu::{gpu_or_skip, probe_from, CPU};
 use iblbake::backend::Backend;
 use iblbake::compare::cube_error;
-use iblbake::math::direction::{direction_to_cube_texel, equirect_texel_direction};
+use iblbake::math::direction::{direction_to_cube_texel, equirect_texel_direction, CubeFace};
 use iblbake::math::solid_angle::equirect_texel_solid_angle;
-use iblbake::plan::charlie::{kernel, CharliePlan};
+use iblbake::plan::charlie::{kernel, ring_cells, CharliePlan};
 use iblbake::plan::fast::{FastPlan, Preset};
 use iblbake::plan::source::split_sun;
 use iblbake::plan::specular::{RoughnessMapping, SpecularPlan};
@@ -21,20 +22,65 @@ fn charlie_products(probe: &Equirect, face: u32, backend: &Backend) -> Vec<Cubem
     let fast = FastPlan::new(&plan, Preset::Default);
     let (sparse, sun) = split_sun(probe, &fast);
     let pyramid = iblbake::backend::cpu::specular::source_pyramid(probe, &sparse, fast.source_size);
-    let (top, _) =
-        iblbake::backend::cpu::resample::area_resample_masked(probe, face, None, fast.area);
+    let (top, rest) = iblbake::backend::cpu::resample::area_resample_masked(
+        probe,
+        face,
+        Some(&sparse),
+        fast.area,
+    );
+    let rest = rest.unwrap();
+    let cells = ring_cells(&top, &rest);
     let src = backend.sources(&pyramid, &sun).unwrap();
     let charlie = CharliePlan::new(&plan, pyramid.sizes()[0], pyramid.sizes().len());
     charlie
         .levels
         .iter()
-        .map(|l| backend.charlie_level(&src, &top, l).unwrap())
+        .map(|l| backend.charlie_level(&src, &rest, &cells, l).unwrap())
         .collect()
 }
 
+/// The mean of the cube `top` along the great circle perpendicular to `r`, exactly for
+/// the piecewise-constant cube: the circle's crossings with every grid line of every
+/// face (each a plane through the origin), sorted, and each piece's value (its
+/// midpoint's texel) times its angle (f64).
+fn exact_ring(top: &Cubemap, r: glam::DVec3) -> [f64; 3] {
+    use std::f64::consts::{PI, TAU};
+    let n = top.size;
+    let t = r.any_orthonormal_vector();
+    let b = r.cross(t);
+    let mut cuts = vec![0.0, TAU];
+    for face in CubeFace::ALL {
+        let o = face.direction(0.0, 0.0);
+        let (u, v) = (face.direction(1.0, 0.0) - o, face.direction(0.0, 1.0) - o);
+        for k in 0..=n {
+            let c = 2.0 * f64::from(k) / f64::from(n) - 1.0;
+            for q in [u - c * o, v - c * o] {
+                let a = (-q.dot(t)).atan2(q.dot(b));
+                cuts.push(a.rem_euclid(TAU));
+                cuts.push((a + PI).rem_euclid(TAU));
+            }
+        }
+    }
+    cuts.sort_by(f64::total_cmp);
+    let mut acc = [0.0f64; 3];
+    for p in cuts.windows(2) {
+        let (a0, a1) = (p[0], p[1]);
+        if a1 <= a0 {
+            continue;
+        }
+        let m = 0.5 * (a0 + a1);
+        let (f, i, j) = direction_to_cube_texel(t * m.cos() + b * m.sin(), n);
+        let l = top.get(f, i, j);
+        for c in 0..3 {
+            acc[c] += f64::from(l[c]) * (a1 - a0);
+        }
+    }
+    acc.map(|v| v / TAU)
+}
+
 /// The brute-force Charlie mip of roughness `r` at face `size` (f64): mips >= 1 over
-/// every probe texel; mip 0 (the limit r -> 0+) along the great circle on `top`, the
-/// level-0 reference (the box filter of the probe by the bench's fine rule).
+/// every probe texel; mip 0 (the limit r -> 0+) the exact ring mean ([`exact_ring`]) on
+/// `top`, the level-0 reference (the probe box-filtered by the bench's fine rule).
 fn reference(probe: &Equirect, top: &Cubemap, size: u32, r: f64) -> Cubemap {
     let (w, h) = (probe.width, probe.height);
     let dirs: Vec<(glam::DVec3, f64, [f64; 3])> = (0..h)
@@ -54,21 +100,7 @@ fn reference(probe: &Equirect, top: &Cubemap, size: u32, r: f64) -> Cubemap {
             let mut num = [0.0f64; 3];
             let mut den = 0.0;
             if r == 0.0 {
-                // The ring on the level-0 reference cube: 32 points per texel of a face
-                // edge, in another frame than the bake's.
-                let t = rd.any_orthonormal_vector();
-                let b = rd.cross(t);
-                let n = 4 * 32 * top.size;
-                for k in 0..n {
-                    let phi = std::f64::consts::TAU * (f64::from(k) + 0.5) / f64::from(n);
-                    let d = t * phi.cos() + b * phi.sin();
-                    let (f, i, j) = direction_to_cube_texel(d, top.size);
-                    let l = top.get(f, i, j);
-                    for c in 0..3 {
-                        num[c] += f64::from(l[c]);
-                    }
-                    den += 1.0;
-                }
+                return exact_ring(top, rd).map(|v| v as f32);
             } else {
                 for (l, omega, rad) in &dirs {
                     let k = kernel(rd.dot(*l), r * r) * omega;
@@ -201,11 +233,7 @@ charlie_test!(furnace_gives_c_on_every_mip, |backend: &Backend| {
 });
 
 charlie_test!(matches_brute_force_with_a_sun, |backend: &Backend| {
-    // Mip 0 (the ring) is not asserted here: its 2 nearest points per level-0 texel
-    // quantise the arc length through the few sun texels a circle crosses (measured
-    // 15 % rel-RMSE on this probe; an exact walk of the circle through the texel grid
-    // is the missing piece, README "Scene-aware bakes").
-    check_against_reference(&sun_probe(), 32, backend, "sun", 1);
+    check_against_reference(&sun_probe(), 32, backend, "sun", 0);
 });
 
 charlie_test!(matches_brute_force_on_a_real_probe, |backend: &Backend| {

@@ -7,7 +7,7 @@ pub mod cpu;
 #[cfg(feature = "gpu")]
 pub mod gpu;
 
-use crate::plan::charlie::CharlieLevel;
+use crate::plan::charlie::{CharlieLevel, RingCell};
 use crate::plan::fast::{AreaRule, FastLevel, FastPlan};
 use crate::plan::lut::LutPlan;
 use crate::plan::settings::Quality;
@@ -242,26 +242,29 @@ impl Backend {
     }
 
     /// One mip of the Charlie (sheen) cube (`plan::charlie`): mips >= 1 from the
-    /// sources, mip 0 (the ring limit) from `top`, the specular chain's level 0.
+    /// sources, mip 0 (the ring limit) from `rest` (the probe without the sparse set,
+    /// box-filtered at the chain's top face) and the sparse set's ring `cells`.
     ///
     /// # Errors
     /// [`Error::Gpu`] if the device fails or a limit is exceeded.
     pub fn charlie_level(
         &self,
         src: &Sources<'_>,
-        top: &Cubemap,
+        rest: &Cubemap,
+        cells: &[RingCell],
         level: &CharlieLevel,
     ) -> Result<Cubemap> {
         match self {
             Backend::Cpu => Ok(cpu::charlie::prefilter_charlie(
                 src.pyramid,
                 src.sun,
-                top,
+                rest,
+                cells,
                 level,
             )),
             #[cfg(feature = "gpu")]
             Backend::Gpu(ctx) => {
-                gpu::charlie::prefilter_charlie(ctx, src.pyramid, src.sun, top, level)
+                gpu::charlie::prefilter_charlie(ctx, src.pyramid, src.sun, rest, cells, level)
             }
         }
     }

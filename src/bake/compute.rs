@@ -44,7 +44,7 @@ fn upsample(below: &Cubemap) -> Cubemap {
 
 /// The Charlie chain: the exact mips by `level_fn`, the mips below an exact one filled
 /// with the 2 x 2 mean of the mip above, the mips above the first exact one with the
-/// nearest upsample of the mip below; every mip reported as a stage.
+/// nearest upsample of the mip below; every mip reported as a stage when it is made.
 fn charlie_chain(
     settings: &BakeSettings,
     clock: &mut StageClock<'_>,
@@ -55,23 +55,26 @@ fn charlie_chain(
         .find(|&m| settings.is_charlie_exact(m))
         .unwrap_or(0);
     let mut cubes: Vec<Option<Cubemap>> = vec![None; levels.len()];
+    let report = |clock: &mut StageClock<'_>, m: usize| {
+        clock.done(Stage::Charlie {
+            level: m,
+            r: levels[m].perceptual_roughness,
+        });
+    };
     for m in first..levels.len() {
         cubes[m] = Some(if m == first || settings.is_charlie_exact(m) {
             level_fn(m)?
         } else {
             fill(cubes[m - 1].as_ref().unwrap_or(&Cubemap::new(1)))
         });
+        report(clock, m);
     }
+    // The mips above the first exact one, after it (they are made from it).
     for m in (0..first).rev() {
         cubes[m] = Some(upsample(cubes[m + 1].as_ref().unwrap_or(&Cubemap::new(1))));
+        report(clock, m);
     }
     let cubes: Vec<Cubemap> = cubes.into_iter().flatten().collect();
-    for (m, l) in levels.iter().enumerate() {
-        clock.done(Stage::Charlie {
-            level: m,
-            r: l.perceptual_roughness,
-        });
-    }
     Ok(cubes)
 }
 
@@ -162,30 +165,31 @@ pub fn compute(
             };
             let (level0, rest) =
                 backend.area_resample_masked(probe, top, Some(&sparse), fast.area)?;
-            let pyramid = crate::plan::source::SourcePyramid::from_cube(
-                &rest.unwrap_or_else(|| Cubemap::new(top)),
-                fast.source_size,
-            );
+            // Given a mask, the resample returns the rest.
+            let rest = rest.unwrap_or_else(|| Cubemap::new(top));
+            // Charlie mip 0's exact part: the level-0 texels the sparse set reaches.
+            let cells = if outs.has(Output::Charlie) {
+                crate::plan::charlie::ring_cells(&level0, &rest)
+            } else {
+                Vec::new()
+            };
+            let pyramid = crate::plan::source::SourcePyramid::from_cube(&rest, fast.source_size);
             clock.done(Stage::Level0AndSource { sparse: sun.len() });
             let sources = backend.sources(&pyramid, &sun)?;
             if backend.uploads() {
                 clock.done(Stage::Upload);
             }
-            let level0 = if outs.has(Output::Specular) {
+            if outs.has(Output::Specular) {
                 p.specular = chain(settings, level0, clock, &mut |m, level| {
                     backend.prefilter_level(&sources, level, &fast.levels[m])
                 })?;
-                None
-            } else {
-                Some(level0)
-            };
+            }
             if outs.has(Output::Charlie) {
-                let top = level0.as_ref().unwrap_or(&p.specular[0]);
                 let sizes = pyramid.sizes();
                 let plan =
                     crate::plan::charlie::CharliePlan::new(&settings.plan, sizes[0], sizes.len());
                 let charlie = charlie_chain(settings, clock, &mut |m| {
-                    backend.charlie_level(&sources, top, &plan.levels[m])
+                    backend.charlie_level(&sources, &rest, &cells, &plan.levels[m])
                 })?;
                 p.charlie = charlie;
             }

@@ -33,11 +33,19 @@
 //! the horizon, l = -n, all rejected, so its mip 0 is black). This bake stores the
 //! limit r -> 0+ instead, continuous with the other mips: as alpha -> 0 the kernel
 //! concentrates on mu -> 0+, so C(R, 0) is the mean of L over the great circle
-//! perpendicular to R (uniform in azimuth). It is taken along that circle on the
-//! specular cube's level 0 (the whole probe box-filtered at the chain's top face, the
-//! bright texels included), at 2 points per level-0 texel of a face edge.
+//! perpendicular to R (uniform in azimuth), taken on the specular cube's level 0 (the
+//! whole probe box-filtered at the chain's top face, as every level-0 texel is). It is
+//! split like the lobes: the rest (level 0 without the sparse bright set, its contrast
+//! bounded by the sparse threshold) along the circle at 2 points per texel of a face
+//! edge, nearest texel; the sparse set's part of each texel it reaches ([`RingCell`])
+//! times the exact angle of the circle inside that texel (one arc, where four half
+//! circles overlap: one `atan2` each), so a sun's contribution does not depend on how
+//! points happen to fall on its few texels (with points alone, 15 % rel-RMSE on a
+//! synthetic sun; tests/charlie.rs).
 
+use crate::math::direction::{cube_texel_direction, CubeFace};
 use crate::plan::specular::SpecularPlan;
+use crate::texture::Cubemap;
 use std::f64::consts::{FRAC_PI_2, PI};
 
 /// Source texels per kernel width (its peak's distance above the horizon).
@@ -59,7 +67,8 @@ pub struct CharlieLevel {
     pub source_level: u32,
     /// k / 2 = 1 / (2 alpha): the kernel's exponent of (1 - mu) (0 on the ring).
     pub half_k: f64,
-    /// Mip 0: the ring's points per circle, read from level 0 of the specular chain.
+    /// Mip 0: the ring's points per circle for the rest (the probe without the sparse
+    /// set, box-filtered at the chain's top face).
     pub ring_points: u32,
 }
 
@@ -80,6 +89,65 @@ pub fn kernel(mu: f64, alpha: f64) -> f64 {
     }
     let k = 1.0 / alpha;
     (k + 2.0) * (k + 4.0) / (8.0 * PI) * mu * (1.0 - mu).max(0.0).powf(0.5 * k)
+}
+
+/// One texel of the chain's level 0 that holds part of the sparse bright set, as mip 0's
+/// ring sees it: the texel is the intersection of four half-spaces through the origin
+/// (its edges are great-circle arcs), so the circle meets it in one arc, the overlap of
+/// four half circles. f32: the kernels' inputs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RingCell {
+    /// The texel centre's direction.
+    pub centre: [f32; 3],
+    /// sin of the texel's angular radius (its farthest corner from the centre, widened
+    /// by 0.1 %): a circle perpendicular to R with |R . centre| above it misses the texel.
+    pub reach_sin: f32,
+    /// The four half-spaces' normals p (p . d >= 0 inside): a >= a0, a <= a1, b >= b0,
+    /// b <= b1 in the face coordinates of `math::direction::CubeFace::direction`.
+    pub planes: [[f32; 3]; 4],
+    /// The sparse set's part of the texel's radiance (RGB): level 0 minus the rest.
+    pub radiance: [f32; 3],
+}
+
+/// The ring cells of level 0 `top` (the whole probe) against `rest` (the same texels
+/// without the sparse set): every texel where they differ, face-major, row-major.
+#[must_use]
+pub fn ring_cells(top: &Cubemap, rest: &Cubemap) -> Vec<RingCell> {
+    let n = top.size;
+    let mut cells = Vec::new();
+    for face in CubeFace::ALL {
+        let o = face.direction(0.0, 0.0);
+        let (u, v) = (face.direction(1.0, 0.0) - o, face.direction(0.0, 1.0) - o);
+        for j in 0..n {
+            for i in 0..n {
+                let (t, r) = (top.get(face, i, j), rest.get(face, i, j));
+                if t == r {
+                    continue;
+                }
+                let edge = |k: u32| 2.0 * f64::from(k) / f64::from(n) - 1.0;
+                let (a0, a1, b0, b1) = (edge(i), edge(i + 1), edge(j), edge(j + 1));
+                let c = cube_texel_direction(face, i, j, n);
+                let reach = [(a0, b0), (a1, b0), (a0, b1), (a1, b1)]
+                    .iter()
+                    .map(|&(a, b)| {
+                        c.dot(face.direction(a, b).normalize())
+                            .clamp(-1.0, 1.0)
+                            .acos()
+                    })
+                    .fold(0.0, f64::max)
+                    * 1.001;
+                let planes = [u - a0 * o, a1 * o - u, v - b0 * o, b1 * o - v]
+                    .map(|p| p.normalize().as_vec3().to_array());
+                cells.push(RingCell {
+                    centre: c.as_vec3().to_array(),
+                    reach_sin: reach.sin() as f32,
+                    planes,
+                    radiance: [0, 1, 2].map(|ch| (t[ch] - r[ch]).max(0.0)),
+                });
+            }
+        }
+    }
+    cells
 }
 
 /// The Charlie cube's plan.

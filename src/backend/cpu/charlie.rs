@@ -7,7 +7,7 @@
 )]
 
 use crate::math::direction::{cube_texel_direction, CubeFace};
-use crate::plan::charlie::{frame, kernel_unnormalised, CharlieLevel};
+use crate::plan::charlie::{frame, kernel_unnormalised, CharlieLevel, RingCell};
 use crate::plan::source::{SourcePyramid, SourceSet};
 use crate::texture::Cubemap;
 use rayon::prelude::*;
@@ -70,10 +70,44 @@ pub fn charlie_texel(
     num.map(|v| v / den)
 }
 
-/// One texel of mip 0: the mean of the specular level 0 (`top`) along the great circle
-/// perpendicular to `r`, at the plan's points (uniform in azimuth, nearest texel).
+/// The angle (radians) of the great circle {t cos a + b sin a} (t, b orthonormal) inside
+/// `cell` (`plan::charlie`): each half-space p . d >= 0 holds on a half circle,
+/// p . d(a) = B cos(a - beta), so a in [beta - pi/2, beta + pi/2]; the answer is the
+/// length of the four half circles' overlap (one arc: the texel is convex).
 #[must_use]
-pub fn ring_texel(top: &Cubemap, level: &CharlieLevel, r: [f32; 3]) -> [f32; 3] {
+pub fn ring_arc(t: [f32; 3], b: [f32; 3], cell: &RingCell) -> f32 {
+    use std::f32::consts::{FRAC_PI_2, PI, TAU};
+    let dot = |p: [f32; 3], v: [f32; 3]| p[0] * v[0] + p[1] * v[1] + p[2] * v[2];
+    let mut start = dot(cell.planes[0], b).atan2(dot(cell.planes[0], t)) - FRAC_PI_2;
+    let mut len = PI;
+    for p in &cell.planes[1..] {
+        let h = dot(*p, b).atan2(dot(*p, t)) - FRAC_PI_2;
+        // Where the half circle [h, h + pi] starts, measured from `start`.
+        let delta = (h - start).rem_euclid(TAU);
+        if delta < len {
+            start = h;
+            len = (len - delta).min(PI);
+        } else {
+            len = len.min(delta + PI - TAU);
+        }
+        if len <= 0.0 {
+            return 0.0;
+        }
+    }
+    len
+}
+
+/// One texel of mip 0: the mean of level 0 along the great circle perpendicular to `r`:
+/// the rest (`rest`, level 0 without the sparse set) at the plan's points (uniform in
+/// azimuth, nearest texel), plus each ring cell's sparse radiance times the circle's
+/// exact angle inside it over 2 pi.
+#[must_use]
+pub fn ring_texel(
+    rest: &Cubemap,
+    cells: &[RingCell],
+    level: &CharlieLevel,
+    r: [f32; 3],
+) -> [f32; 3] {
     let (t, b) = frame(r);
     let n = level.ring_points;
     let step = std::f32::consts::TAU / n as f32;
@@ -82,26 +116,39 @@ pub fn ring_texel(top: &Cubemap, level: &CharlieLevel, r: [f32; 3]) -> [f32; 3] 
         let phi = step * (k as f32 + 0.5);
         let (s, c) = phi.sin_cos();
         let d = [0, 1, 2].map(|i| t[i] * c + b[i] * s);
-        let v = top.texels[lookup_index(d, top.size)];
+        let v = rest.texels[lookup_index(d, rest.size)];
         for ch in 0..3 {
             acc[ch] += v[ch];
         }
     }
-    acc.map(|v| v / n as f32)
+    let mut out = acc.map(|v| v / n as f32);
+    for cell in cells {
+        let m = r[0] * cell.centre[0] + r[1] * cell.centre[1] + r[2] * cell.centre[2];
+        if m.abs() > cell.reach_sin {
+            continue;
+        }
+        let w = ring_arc(t, b, cell) / std::f32::consts::TAU;
+        for ch in 0..3 {
+            out[ch] += w * cell.radiance[ch];
+        }
+    }
+    out
 }
 
 /// The Charlie-prefiltered mip `level` from the sources (the pyramid without the sparse
-/// set, and the sparse set) or, for mip 0, from the specular chain's level 0 `top`.
+/// set, and the sparse set) or, for mip 0, from `rest` (the probe without the sparse set
+/// at the chain's top face) and the sparse set's `cells`.
 /// Each texel is independent (no thread-count dependence).
 #[must_use]
 pub fn prefilter_charlie(
     pyramid: &SourcePyramid,
     sun: &SourceSet,
-    top: &Cubemap,
+    rest: &Cubemap,
+    cells: &[RingCell],
     level: &CharlieLevel,
 ) -> Cubemap {
     let size = level.size;
-    // The one pyramid level the lobes read (`plan::charlie`); the ring reads `top`.
+    // The one pyramid level the lobes read (`plan::charlie`); the ring reads `rest`.
     let src = if level.is_ring() {
         SourceSet::default()
     } else {
@@ -114,7 +161,7 @@ pub fn prefilter_charlie(
             let (i, j) = (k % size, (k / size) % size);
             let d = cube_texel_direction(face, i, j, size).as_vec3().to_array();
             if level.is_ring() {
-                ring_texel(top, level, d)
+                ring_texel(rest, cells, level, d)
             } else {
                 charlie_texel(&src, sun, level, d)
             }

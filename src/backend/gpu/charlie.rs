@@ -1,11 +1,11 @@
 //! The Charlie (sheen) prefilter on the GPU (`shaders/charlie.wgsl`; the CPU twin is
 //! `backend::cpu::charlie`, the plan `plan::charlie`): the summed pyramid level and the
-//! sparse set (or, for mip 0, the specular level 0) are uploaded per mip; one dispatch
+//! sparse set (or, for mip 0, the rest and the ring cells) are uploaded per mip; one dispatch
 //! per face, one invocation per texel.
 
 use crate::backend::gpu::specular::GpuTexel;
 use crate::backend::gpu::GpuContext;
-use crate::plan::charlie::CharlieLevel;
+use crate::plan::charlie::{CharlieLevel, RingCell};
 use crate::plan::source::{SourcePyramid, SourceSet};
 use crate::texture::Cubemap;
 use crate::Result;
@@ -21,13 +21,13 @@ pub struct Params {
     pub face: u32,
     /// Texels of the summed level (mips >= 1) or ring points (mip 0).
     pub count: u32,
-    /// Texels of the sparse set.
+    /// Texels of the sparse set (mips >= 1) or ring cells (mip 0).
     pub sun_count: u32,
     /// 1 / (2 alpha).
     pub half_k: f32,
     /// 1 on mip 0's ring.
     pub ring: u32,
-    /// Face size of the ring's source (the specular level 0).
+    /// Face size of the ring's rest.
     pub top_size: u32,
     /// Padding.
     pub pad: u32,
@@ -53,7 +53,7 @@ fn gpu_texels(set: &SourceSet) -> Vec<GpuTexel> {
 }
 
 /// One Charlie mip (`backend::cpu::charlie::prefilter_charlie` on the GPU): mips >= 1
-/// from the plan's pyramid level and the sparse set, mip 0 from `top`.
+/// from the plan's pyramid level and the sparse set, mip 0 from `rest` and `cells`.
 ///
 /// # Errors
 /// [`crate::Error::Gpu`] if the device fails or a limit is exceeded.
@@ -62,6 +62,7 @@ pub fn prefilter_charlie(
     pyramid: &SourcePyramid,
     sun: &SourceSet,
     top: &Cubemap,
+    cells: &[RingCell],
     level: &CharlieLevel,
 ) -> Result<Cubemap> {
     let ring = level.is_ring();
@@ -91,6 +92,32 @@ pub fn prefilter_charlie(
         "the sparse set",
         std::mem::size_of_val(&sun_texels[..]) as u64,
     )?;
+    // 6 x vec4 per cell (shaders/charlie.wgsl, `cells`); bindings may not be empty.
+    let mut cell_words: Vec<[f32; 4]> = if ring {
+        cells
+            .iter()
+            .flat_map(|c| {
+                let p = |k: usize| [c.planes[k][0], c.planes[k][1], c.planes[k][2], 0.0];
+                [
+                    [c.centre[0], c.centre[1], c.centre[2], c.reach_sin],
+                    p(0),
+                    p(1),
+                    p(2),
+                    p(3),
+                    [c.radiance[0], c.radiance[1], c.radiance[2], 0.0],
+                ]
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    if cell_words.is_empty() {
+        cell_words.push([0.0; 4]);
+    }
+    ctx.check_binding(
+        "the ring cells",
+        std::mem::size_of_val(&cell_words[..]) as u64,
+    )?;
     ctx.check_binding(
         "the level-0 cube",
         std::mem::size_of_val(&top_texels[..]) as u64,
@@ -101,7 +128,8 @@ pub fn prefilter_charlie(
     let pipeline = super::pipeline(ctx, "charlie")?;
     let src_buf = super::storage(ctx, "charlie source", &src);
     let sun_buf = super::storage(ctx, "charlie sparse set", &sun_texels);
-    let top_buf = super::storage(ctx, "charlie level 0", &top_texels);
+    let top_buf = super::storage(ctx, "charlie rest", &top_texels);
+    let cell_buf = super::storage(ctx, "charlie ring cells", &cell_words);
     let out = super::output(ctx, "charlie faces", 6 * face_bytes);
     let mut encoder = ctx
         .device
@@ -118,7 +146,11 @@ pub fn prefilter_charlie(
             } else {
                 set.len() as u32
             },
-            sun_count: if ring { 0 } else { sun.len() as u32 },
+            sun_count: if ring {
+                cells.len() as u32
+            } else {
+                sun.len() as u32
+            },
             half_k: level.half_k as f32,
             ring: u32::from(ring),
             top_size: top.size,
@@ -140,6 +172,7 @@ pub fn prefilter_charlie(
                 sun_buf.as_entire_binding(),
                 top_buf.as_entire_binding(),
                 wgpu::BindingResource::Buffer(face_out),
+                cell_buf.as_entire_binding(),
             ],
             ((size * size).div_ceil(64), 1, 1),
         );
