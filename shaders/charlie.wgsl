@@ -21,7 +21,8 @@ struct Params {
     ring: u32,
     // Face size of the ring's rest.
     top_size: u32,
-    pad: u32,
+    // Output tiles per face side (mips >= 1, plan::fast::tiles_per_side).
+    tiles_per_side: u32,
 }
 
 // Keep in sync: backend::gpu::specular::GpuTexel (#[repr(C)], 32 bytes).
@@ -31,7 +32,7 @@ struct Texel {
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
-// The summed pyramid level (mips >= 1).
+// The pyramid's concatenated texels (mips >= 1).
 @group(0) @binding(1) var<storage, read> src: array<Texel>;
 @group(0) @binding(2) var<storage, read> sun: array<Texel>;
 // The rest (the probe without the sparse set at the chain's top face), face-major,
@@ -41,6 +42,13 @@ struct Texel {
 // Mip 0's ring cells (plan::charlie::RingCell), 6 per cell: (centre, reach_sin), the
 // four half-space normals (p, 0), (sparse radiance, 0).
 @group(0) @binding(5) var<storage, read> cells: array<vec4<f32>>;
+// Mips >= 1: per output tile (face, row, column order) its range [start, end) of runs,
+// and the runs [start, end) of `src` (plan::charlie::CharlieLevel::tile_runs).
+@group(0) @binding(6) var<storage, read> tile_runs: array<vec2<u32>>;
+@group(0) @binding(7) var<storage, read> runs: array<vec2<u32>>;
+// (TILE: plan::fast::TILE, from the shared prelude.)
+// Keep in sync: plan::charlie::RING_RESEED.
+const RING_RESEED: u32 = 32u;
 
 const PI: f32 = 3.14159265358979;
 const TAU: f32 = 6.28318530717959;
@@ -125,10 +133,23 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let t = normalize(cross(up, r));
         let b = cross(r, t);
         let step = 6.28318530717959 / f32(params.count);
+        // backend::cpu::charlie::ring_texel: rotated point to point, re-seeded every
+        // RING_RESEED (plan::charlie) points.
+        let ss = sin(step);
+        let cs = cos(step);
+        var s = 0.0;
+        var c = 1.0;
         var acc = vec3<f32>(0.0);
         for (var k = 0u; k < params.count; k = k + 1u) {
-            let phi = step * (f32(k) + 0.5);
-            let d = t * cos(phi) + b * sin(phi);
+            if (k % RING_RESEED == 0u) {
+                let phi = step * (f32(k) + 0.5);
+                s = sin(phi);
+                c = cos(phi);
+            }
+            let d = t * c + b * s;
+            let s1 = s * cs + c * ss;
+            c = c * cs - s * ss;
+            s = s1;
             acc = acc + top[lookup_index(d, params.top_size)].xyz;
         }
         var ring = acc / f32(params.count);
@@ -144,11 +165,18 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     var num = vec3<f32>(0.0);
     var den = 0.0;
-    for (var k = 0u; k < params.count; k = k + 1u) {
-        let s = src[k];
-        let w = kernel(dot(r, s.dir_omega.xyz));
-        den = den + w * s.dir_omega.w;
-        num = num + w * s.weighted.xyz;
+    let t = min(TILE, n);
+    let tile = (params.face * params.tiles_per_side + (gid.x / n) / t) * params.tiles_per_side
+        + (gid.x % n) / t;
+    let tr = tile_runs[tile];
+    for (var q = tr.x; q < tr.y; q = q + 1u) {
+        let run = runs[q];
+        for (var k = run.x; k < run.y; k = k + 1u) {
+            let s = src[k];
+            let w = kernel(dot(r, s.dir_omega.xyz));
+            den = den + w * s.dir_omega.w;
+            num = num + w * s.weighted.xyz;
+        }
     }
     for (var k = 0u; k < params.sun_count; k = k + 1u) {
         let s = sun[k];

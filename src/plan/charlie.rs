@@ -44,6 +44,7 @@
 //! synthetic sun; tests/charlie.rs).
 
 use crate::math::direction::{cube_texel_direction, CubeFace};
+use crate::plan::fast::{quadtree_runs, Cut, TileRuns};
 use crate::plan::specular::SpecularPlan;
 use crate::texture::Cubemap;
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -52,6 +53,9 @@ use std::f64::consts::{FRAC_PI_2, PI};
 pub const TEXELS_PER_WIDTH: f64 = 4.0;
 /// Ring points per level-0 texel along a face edge (a great circle crosses ~4 faces).
 pub const RING_PER_TEXEL: u32 = 2;
+/// The ring's points are rotated from one to the next and re-seeded with an exact
+/// `sin_cos` every this many (both backends).
+pub const RING_RESEED: u32 = 32;
 
 /// One mip of the Charlie cube.
 #[derive(Clone, Debug, PartialEq)]
@@ -67,6 +71,10 @@ pub struct CharlieLevel {
     pub source_level: u32,
     /// k / 2 = 1 / (2 alpha): the kernel's exponent of (1 - mu) (0 on the ring).
     pub half_k: f64,
+    /// The far side of the kernel towards R, where texels may be coarser
+    /// ([`CharlieLevel::tile_runs`]): mu above which K(mu) is below 1/10 of its peak,
+    /// then below 1/100 (> 1: none).
+    pub cap_mu: [f64; 2],
     /// Mip 0: the ring's points per circle for the rest (the probe without the sparse
     /// set, box-filtered at the chain's top face).
     pub ring_points: u32,
@@ -174,6 +182,7 @@ impl CharliePlan {
                         alpha: 0.0,
                         source_level: 0,
                         half_k: 0.0,
+                        cap_mu: [2.0; 2],
                         ring_points: 4 * RING_PER_TEXEL * spec.levels[0].size,
                     };
                 }
@@ -189,11 +198,73 @@ impl CharliePlan {
                     alpha,
                     source_level: index.min(pyramid_levels.saturating_sub(1) as u32),
                     half_k: 0.5 / alpha,
+                    cap_mu: [0.1, 0.01].map(|f| falls_to(0.5 / alpha, f)),
                     ring_points: 0,
                 }
             })
             .collect();
         CharliePlan { levels }
+    }
+}
+
+/// The mu > 1/(1 + h) (the peak of mu (1 - mu)^h) at which the kernel has fallen to
+/// `fraction` of its peak, by bisection (it decreases from the peak to 0 at mu = 1).
+fn falls_to(h: f64, fraction: f64) -> f64 {
+    let k = |mu: f64| mu * (1.0 - mu).powf(h);
+    let peak = 1.0 / (1.0 + h);
+    let target = fraction * k(peak);
+    let (mut lo, mut hi) = (peak, 1.0);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if k(mid) > target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+impl CharlieLevel {
+    /// The runs of pyramid texels every output tile of this mip sums (mips >= 1), over
+    /// a pyramid of face sizes `sizes`: a quadtree cut (`plan::fast::quadtree_runs`)
+    /// that keeps the plan's level wherever the kernel is large or could be for some
+    /// texel of the tile, takes the level 2x coarser where for every texel of the tile
+    /// the kernel is below 1/10 of its peak (mu > `cap_mu[0]`, towards R) and 4x
+    /// coarser below 1/100, and drops what is below every tile texel's horizon
+    /// (K = 0 for mu <= 0). A texel's extent is bounded by 1.5 / n radians (its centre
+    /// to a corner: ~sqrt(2) / n at a face's centre, less elsewhere).
+    ///
+    /// Why the caps are safe: the plan's level puts 4 texels across the kernel's width;
+    /// where K < peak / 10, K's log-slope is ~h / (1 - mu), so a 2x coarser texel
+    /// changes K by a factor ~1.7 across it, a midpoint-rule error of ~1 % of a part
+    /// that holds a few % of the weight (measured in tests/charlie.rs against the
+    /// brute force over every texel).
+    #[must_use]
+    pub fn tile_runs(&self, sizes: &[u32]) -> TileRuns {
+        let kb = self.source_level as usize;
+        let kc = sizes.len() - 1;
+        let theta_cap = self.cap_mu.map(|m| if m < 1.0 { m.acos() } else { -1.0 });
+        quadtree_runs(self.size, sizes, kb, |radius| {
+            let sizes = sizes.to_vec();
+            move |l: usize, cos_d: f64| {
+                let rho = 1.5 / f64::from(sizes[l]);
+                let theta = cos_d.clamp(-1.0, 1.0).acos();
+                if theta - rho >= FRAC_PI_2 + radius || (l == kb && theta >= FRAC_PI_2 + radius) {
+                    return Cut::Drop;
+                }
+                // Inside the cap of tier c for every texel of the tile and of this texel.
+                let inside = |c: usize| theta + rho + radius <= theta_cap[c];
+                let keep = l == kb
+                    || (l == kb + 1 && l <= kc && inside(0))
+                    || (l == kb + 2 && l <= kc && inside(1));
+                if keep {
+                    Cut::Keep
+                } else {
+                    Cut::Refine
+                }
+            }
+        })
     }
 }
 
@@ -233,6 +304,7 @@ pub fn frame(n: [f32; 3]) -> ([f32; 3], [f32; 3]) {
 mod tests {
     use super::*;
     use crate::math::brdf::d_charlie;
+    use crate::math::direction::{cube_texel_direction, CubeFace};
     use crate::math::quadrature::GaussLegendre;
     use crate::plan::specular::RoughnessMapping;
 
@@ -261,6 +333,73 @@ mod tests {
             let d = d_charlie(((1.0 + mu) / 2.0).sqrt(), alpha) * mu / z;
             assert!((kernel(mu, alpha) / d - 1.0).abs() < 1e-8, "r={r}");
         }
+    }
+
+    #[test]
+    fn tile_runs_cover_every_texel_above_the_horizon_once() {
+        use crate::plan::fast::{level_offsets, source_index, tiles_per_side};
+        let spec = SpecularPlan::new(256, 16, RoughnessMapping::Linear).unwrap();
+        let sizes = [64u32, 32, 16, 8];
+        let p = CharliePlan::new(&spec, 64, sizes.len());
+        let offsets = level_offsets(&sizes);
+        let mut evaluations = [0u64; 2];
+        for level in &p.levels[1..] {
+            let runs = level.tile_runs(&sizes);
+            let kb = level.source_level as usize;
+            let nb = sizes[kb];
+            let t = crate::plan::fast::TILE.min(level.size);
+            assert_eq!(
+                runs.tiles.len() as u32,
+                6 * tiles_per_side(level.size).pow(2)
+            );
+            for (tile, &[a, b]) in runs.tiles.iter().enumerate() {
+                // Every finest-level texel: how often the kept texels cover it.
+                let mut covered = vec![0u8; 6 * (nb * nb) as usize];
+                let mut kept = 0u64;
+                for &[lo, hi] in &runs.runs[a as usize..b as usize] {
+                    for g in lo..hi {
+                        let l = offsets.iter().rposition(|&o| o <= g).unwrap();
+                        let i = g - offsets[l];
+                        // A texel of level l covers 4^(l - kb) consecutive finest texels.
+                        let span = 4u32.pow((l - kb) as u32);
+                        let face_len = sizes[l] * sizes[l];
+                        let (face, local) = (i / face_len, i % face_len);
+                        let start = face * nb * nb + local * span;
+                        for c in start..start + span {
+                            covered[c as usize] += 1;
+                        }
+                        kept += 1;
+                    }
+                }
+                evaluations[0] += kept * u64::from(t * t);
+                evaluations[1] += 6 * u64::from(nb * nb) * u64::from(t * t);
+                // The tile's centre texel: every finest texel above its horizon is kept.
+                let per_side = tiles_per_side(level.size);
+                let face = CubeFace::ALL[tile / (per_side * per_side) as usize];
+                let (ti, tj) = (tile as u32 % per_side, (tile as u32 / per_side) % per_side);
+                let r = cube_texel_direction(face, ti * t + t / 2, tj * t + t / 2, level.size);
+                for f in CubeFace::ALL {
+                    for j in 0..nb {
+                        for i in 0..nb {
+                            let k = source_index(f.index(), i, j, nb);
+                            let c = covered[k];
+                            assert!(c <= 1, "tile {tile}: a texel covered {c} times");
+                            if r.dot(cube_texel_direction(f, i, j, nb)) > 0.0 {
+                                assert_eq!(c, 1, "tile {tile}: a texel above the horizon left out");
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        // The cut's saving over summing the whole level (printed for the note).
+        eprintln!(
+            "charlie mips >= 1 at face 256: {} kernel evaluations against {} ({:.2}x)",
+            evaluations[0],
+            evaluations[1],
+            evaluations[1] as f64 / evaluations[0] as f64
+        );
+        assert!(evaluations[0] * 2 < evaluations[1]);
     }
 
     #[test]

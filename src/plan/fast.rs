@@ -222,96 +222,134 @@ impl FastLevel {
         let kn = size_index(sizes, self.near_size);
         let kf = size_index(sizes, self.far_size).max(kn);
         let kc = sizes.len() - 1;
-        let offsets = level_offsets(sizes);
-        // Texel centres of the levels from the near one to the coarsest, in index order.
-        let dirs: Vec<Vec<glam::DVec3>> = (0..=kc)
-            .map(|k| {
-                if k < kn {
-                    return Vec::new();
+        let all_near = self.cone_cos <= -1.0;
+        quadtree_runs(size, sizes, kn, |radius| {
+            // cos of the radius within which a texel of level k is refined.
+            let refine_cos: Vec<f64> = (0..=kc)
+                .map(|l| {
+                    if l <= kn {
+                        return 2.0;
+                    }
+                    if all_near || l < kf {
+                        return -2.0;
+                    }
+                    let reach = self.cone * f64::from(1u32 << (l - kf)) + radius;
+                    if reach >= std::f64::consts::PI {
+                        -2.0
+                    } else {
+                        reach.cos()
+                    }
+                })
+                .collect();
+            let drop_cos = -radius.sin();
+            move |l: usize, cos_d: f64| {
+                if cos_d > refine_cos[l] {
+                    Cut::Refine
+                } else if cos_d <= drop_cos {
+                    Cut::Drop
+                } else {
+                    Cut::Keep
                 }
-                let n = sizes[k];
-                let mut d = vec![glam::DVec3::ZERO; 6 * (n * n) as usize];
-                for f in CubeFace::ALL {
-                    for j in 0..n {
-                        for i in 0..n {
-                            d[source_index(f.index(), i, j, n)] = cube_texel_direction(f, i, j, n);
-                        }
+            }
+        })
+    }
+}
+
+/// What a quadtree cut does with one source texel ([`quadtree_runs`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Cut {
+    /// Replace it by its four children (one level finer).
+    Refine,
+    /// Sum it.
+    Keep,
+    /// Leave it out (its kernel weight is 0 for every texel of the tile).
+    Drop,
+}
+
+/// Every output tile's runs by a quadtree cut of the pyramid of face sizes `sizes`
+/// (largest first, halving; the coarsest is 8), decided per tile by texel centres, so
+/// the kept texels tile the sphere (less the dropped ones) for every texel of the tile.
+/// From the coarsest level down, `decide(tile radius)` gives the tile's rule, called
+/// with (level index, cos of the angle from the tile's centre to the texel's centre);
+/// level `finest` is never refined.
+pub fn quadtree_runs<R, D>(size: u32, sizes: &[u32], finest: usize, decide: D) -> TileRuns
+where
+    R: Fn(usize, f64) -> Cut,
+    D: Fn(f64) -> R + Sync,
+{
+    let kc = sizes.len() - 1;
+    let offsets = level_offsets(sizes);
+    // Texel centres of the levels from the finest one to the coarsest, in index order.
+    let dirs: Vec<Vec<glam::DVec3>> = (0..=kc)
+        .map(|k| {
+            if k < finest {
+                return Vec::new();
+            }
+            let n = sizes[k];
+            let mut d = vec![glam::DVec3::ZERO; 6 * (n * n) as usize];
+            for f in CubeFace::ALL {
+                for j in 0..n {
+                    for i in 0..n {
+                        d[source_index(f.index(), i, j, n)] = cube_texel_direction(f, i, j, n);
                     }
                 }
-                d
-            })
-            .collect();
-        let per_side = tiles_per_side(size);
-        let t = TILE.min(size);
-        let n = f64::from(size);
-        let coord = |k: u32| 2.0 * f64::from(k.min(size)) / n - 1.0;
-        let all_near = self.cone_cos <= -1.0;
-        let per_tile: Vec<Vec<[u32; 2]>> = (0..6 * per_side * per_side)
-            .into_par_iter()
-            .map(|k| {
-                let face = CubeFace::ALL[(k / (per_side * per_side)) as usize];
-                let (ti, tj) = (k % per_side, (k / per_side) % per_side);
-                let (a0, a1) = (coord(ti * t), coord(ti * t + t));
-                let (b0, b1) = (coord(tj * t), coord(tj * t + t));
-                let centre = face.direction(0.5 * (a0 + a1), 0.5 * (b0 + b1)).normalize();
-                let radius = [(a0, b0), (a1, b0), (a0, b1), (a1, b1)]
-                    .iter()
-                    .map(|&(a, b)| {
-                        centre
-                            .dot(face.direction(a, b).normalize())
-                            .clamp(-1.0, 1.0)
-                            .acos()
-                    })
-                    .fold(0.0, f64::max);
-                // cos of the radius within which a texel of level k is refined.
-                let refine_cos: Vec<f64> = (0..=kc)
-                    .map(|l| {
-                        if l <= kn {
-                            return 2.0;
-                        }
-                        if all_near || l < kf {
-                            return -2.0;
-                        }
-                        let reach = self.cone * f64::from(1u32 << (l - kf)) + radius;
-                        if reach >= std::f64::consts::PI {
-                            -2.0
-                        } else {
-                            reach.cos()
-                        }
-                    })
-                    .collect();
-                let drop_cos = -radius.sin();
-                let mut runs: Vec<[u32; 2]> = Vec::new();
-                let mut stack: Vec<(usize, u32)> = (0..6 * sizes[kc] * sizes[kc])
-                    .rev()
-                    .map(|i| (kc, i))
-                    .collect();
-                while let Some((l, i)) = stack.pop() {
-                    let cos_d = centre.dot(dirs[l][i as usize]);
-                    if cos_d > refine_cos[l] {
+            }
+            d
+        })
+        .collect();
+    let per_side = tiles_per_side(size);
+    let t = TILE.min(size);
+    let n = f64::from(size);
+    let coord = |k: u32| 2.0 * f64::from(k.min(size)) / n - 1.0;
+    let per_tile: Vec<Vec<[u32; 2]>> = (0..6 * per_side * per_side)
+        .into_par_iter()
+        .map(|k| {
+            let face = CubeFace::ALL[(k / (per_side * per_side)) as usize];
+            let (ti, tj) = (k % per_side, (k / per_side) % per_side);
+            let (a0, a1) = (coord(ti * t), coord(ti * t + t));
+            let (b0, b1) = (coord(tj * t), coord(tj * t + t));
+            let centre = face.direction(0.5 * (a0 + a1), 0.5 * (b0 + b1)).normalize();
+            let radius = [(a0, b0), (a1, b0), (a0, b1), (a1, b1)]
+                .iter()
+                .map(|&(a, b)| {
+                    centre
+                        .dot(face.direction(a, b).normalize())
+                        .clamp(-1.0, 1.0)
+                        .acos()
+                })
+                .fold(0.0, f64::max);
+            let rule = decide(radius);
+            let mut runs: Vec<[u32; 2]> = Vec::new();
+            let mut stack: Vec<(usize, u32)> = (0..6 * sizes[kc] * sizes[kc])
+                .rev()
+                .map(|i| (kc, i))
+                .collect();
+            while let Some((l, i)) = stack.pop() {
+                let cos_d = centre.dot(dirs[l][i as usize]);
+                match rule(l, cos_d) {
+                    Cut::Refine if l > finest => {
                         stack.extend((0..4).rev().map(|c| (l - 1, 4 * i + c)));
                         continue;
                     }
-                    if cos_d <= drop_cos {
-                        continue;
-                    }
-                    let g = offsets[l] + i;
-                    match runs.last_mut() {
-                        Some(r) if r[1] == g => r[1] = g + 1,
-                        _ => runs.push([g, g + 1]),
-                    }
+                    Cut::Drop => continue,
+                    _ => {}
                 }
-                runs
-            })
-            .collect();
-        let mut out = TileRuns::default();
-        for r in per_tile {
-            let s = out.runs.len() as u32;
-            out.runs.extend(r);
-            out.tiles.push([s, out.runs.len() as u32]);
-        }
-        out
+                let g = offsets[l] + i;
+                match runs.last_mut() {
+                    Some(r) if r[1] == g => r[1] = g + 1,
+                    _ => runs.push([g, g + 1]),
+                }
+            }
+            runs
+        })
+        .collect();
+    let mut out = TileRuns::default();
+    for r in per_tile {
+        let s = out.runs.len() as u32;
+        out.runs.extend(r);
+        out.tiles.push([s, out.runs.len() as u32]);
     }
+    out
 }
 
 /// The fast plan for a specular plan.

@@ -7,7 +7,8 @@
 )]
 
 use crate::math::direction::{cube_texel_direction, CubeFace};
-use crate::plan::charlie::{frame, kernel_unnormalised, CharlieLevel, RingCell};
+use crate::plan::charlie::{frame, kernel_unnormalised, CharlieLevel, RingCell, RING_RESEED};
+use crate::plan::fast::{tiles_per_side, TileRuns, TILE};
 use crate::plan::source::{SourcePyramid, SourceSet};
 use crate::texture::Cubemap;
 use rayon::prelude::*;
@@ -40,11 +41,13 @@ pub fn lookup_index(d: [f32; 3], n: u32) -> usize {
     ((face * n + idx(tc)) * n + idx(sc)) as usize
 }
 
-/// One texel of a mip >= 1: the kernel-weighted mean over the plan's pyramid level,
-/// the sparse set added to the numerator.
+/// One texel of a mip >= 1: the kernel-weighted mean over its tile's `runs` of the
+/// pyramid's concatenated texels `all` (`CharlieLevel::tile_runs`), the sparse set
+/// added to the numerator.
 #[must_use]
 pub fn charlie_texel(
-    src: &SourceSet,
+    all: &SourceSet,
+    runs: &[[u32; 2]],
     sun: &SourceSet,
     level: &CharlieLevel,
     r: [f32; 3],
@@ -52,12 +55,14 @@ pub fn charlie_texel(
     let half_k = level.half_k as f32;
     let mut num = [0.0f32; 3];
     let mut den = 0.0f32;
-    for k in 0..src.len() {
-        let mu = r[0] * src.dir[0][k] + r[1] * src.dir[1][k] + r[2] * src.dir[2][k];
-        let w = kernel_unnormalised(mu, half_k);
-        den += w * src.omega[k];
-        for c in 0..3 {
-            num[c] += w * src.weighted[c][k];
+    for &[lo, hi] in runs {
+        for k in lo as usize..hi as usize {
+            let mu = r[0] * all.dir[0][k] + r[1] * all.dir[1][k] + r[2] * all.dir[2][k];
+            let w = kernel_unnormalised(mu, half_k);
+            den += w * all.omega[k];
+            for c in 0..3 {
+                num[c] += w * all.weighted[c][k];
+            }
         }
     }
     for k in 0..sun.len() {
@@ -111,11 +116,17 @@ pub fn ring_texel(
     let (t, b) = frame(r);
     let n = level.ring_points;
     let step = std::f32::consts::TAU / n as f32;
+    // Point k at azimuth step (k + 1/2): each point's (sin, cos) from the last by one
+    // rotation, re-seeded every RING_RESEED points (the drift stays ~1e-6 rad).
+    let (ss, cs) = step.sin_cos();
+    let (mut s, mut c) = (0.0f32, 1.0f32);
     let mut acc = [0.0f32; 3];
     for k in 0..n {
-        let phi = step * (k as f32 + 0.5);
-        let (s, c) = phi.sin_cos();
+        if k % RING_RESEED == 0 {
+            (s, c) = (step * (k as f32 + 0.5)).sin_cos();
+        }
         let d = [0, 1, 2].map(|i| t[i] * c + b[i] * s);
+        (s, c) = (s * cs + c * ss, c * cs - s * ss);
         let v = rest.texels[lookup_index(d, rest.size)];
         for ch in 0..3 {
             acc[ch] += v[ch];
@@ -148,22 +159,30 @@ pub fn prefilter_charlie(
     level: &CharlieLevel,
 ) -> Cubemap {
     let size = level.size;
-    // The one pyramid level the lobes read (`plan::charlie`); the ring reads `rest`.
-    let src = if level.is_ring() {
-        SourceSet::default()
+    let runs = if level.is_ring() {
+        TileRuns::default()
     } else {
-        pyramid.level(level.source_level as usize)
+        level.tile_runs(pyramid.sizes())
     };
+    let (t, per_side) = (TILE.min(size), tiles_per_side(size));
     let texels = (0..6 * size * size)
         .into_par_iter()
         .map(|k| {
-            let face = CubeFace::ALL[(k / (size * size)) as usize];
+            let f = k / (size * size);
+            let face = CubeFace::ALL[f as usize];
             let (i, j) = (k % size, (k / size) % size);
             let d = cube_texel_direction(face, i, j, size).as_vec3().to_array();
             if level.is_ring() {
                 ring_texel(rest, cells, level, d)
             } else {
-                charlie_texel(&src, sun, level, d)
+                let [a, b] = runs.tiles[((f * per_side + j / t) * per_side + i / t) as usize];
+                charlie_texel(
+                    pyramid.all(),
+                    &runs.runs[a as usize..b as usize],
+                    sun,
+                    level,
+                    d,
+                )
             }
         })
         .collect();

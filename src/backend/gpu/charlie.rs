@@ -29,8 +29,8 @@ pub struct Params {
     pub ring: u32,
     /// Face size of the ring's rest.
     pub top_size: u32,
-    /// Padding.
-    pub pad: u32,
+    /// Output tiles per face side (mips >= 1).
+    pub tiles_per_side: u32,
 }
 
 fn gpu_texels(set: &SourceSet) -> Vec<GpuTexel> {
@@ -66,7 +66,19 @@ pub fn prefilter_charlie(
     level: &CharlieLevel,
 ) -> Result<Cubemap> {
     let ring = level.is_ring();
-    let set = &pyramid.level(level.source_level as usize);
+    let set = pyramid.all();
+    // Bindings may not be empty.
+    let (tiles, run_list) = if ring {
+        (vec![[0u32; 2]], vec![[0u32; 2]])
+    } else {
+        let r = level.tile_runs(pyramid.sizes());
+        let runs = if r.runs.is_empty() {
+            vec![[0u32; 2]]
+        } else {
+            r.runs
+        };
+        (r.tiles, runs)
+    };
     // The ring reads only `top`, the lobes only the level and the sparse set: the
     // unused bindings get one texel.
     let src = if ring {
@@ -130,6 +142,12 @@ pub fn prefilter_charlie(
     let sun_buf = super::storage(ctx, "charlie sparse set", &sun_texels);
     let top_buf = super::storage(ctx, "charlie rest", &top_texels);
     let cell_buf = super::storage(ctx, "charlie ring cells", &cell_words);
+    ctx.check_binding(
+        "the Charlie tile runs",
+        std::mem::size_of_val(&run_list[..]) as u64,
+    )?;
+    let tiles_buf = super::storage(ctx, "charlie tiles", &tiles);
+    let runs_buf = super::storage(ctx, "charlie runs", &run_list);
     let out = super::output(ctx, "charlie faces", 6 * face_bytes);
     let mut encoder = ctx
         .device
@@ -154,7 +172,7 @@ pub fn prefilter_charlie(
             half_k: level.half_k as f32,
             ring: u32::from(ring),
             top_size: top.size,
-            pad: 0,
+            tiles_per_side: crate::plan::fast::tiles_per_side(size),
         };
         let ubuf = super::uniform(ctx, "charlie params", &params);
         let face_out = wgpu::BufferBinding {
@@ -173,6 +191,8 @@ pub fn prefilter_charlie(
                 top_buf.as_entire_binding(),
                 wgpu::BindingResource::Buffer(face_out),
                 cell_buf.as_entire_binding(),
+                tiles_buf.as_entire_binding(),
+                runs_buf.as_entire_binding(),
             ],
             ((size * size).div_ceil(64), 1, 1),
         );
