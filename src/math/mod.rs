@@ -1,5 +1,6 @@
 //! Pure functions of the contract (`docs/conventions.md`): direction mappings, exact
-//! texel solid angles, the microfacet terms and low-discrepancy point sets.
+//! texel solid angles, the microfacet terms, low-discrepancy point sets and the texel
+//! coverage of UV triangles.
 //!
 //! Everything here is f64: these functions define the reference values every backend
 //! is measured against. Kernels that need f32 mirror them one to one.
@@ -8,6 +9,7 @@ pub mod brdf;
 pub mod direction;
 pub mod polygon;
 pub mod quadrature;
+pub mod raster;
 pub mod sequence;
 pub mod sh;
 pub mod solid_angle;
