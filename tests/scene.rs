@@ -207,7 +207,9 @@ fn synthetic_scenes_one_per_feature() {
     let tex = json!([{"pbrMetallicRoughness": {"roughnessFactor": 0.5, "metallicFactor": 0.5,
         "metallicRoughnessTexture": {"index": 0}}}]);
     let (p, w) = plan_of(&gltf2(&dir, "tex.gltf", tex));
-    assert!(w.is_empty(), "{w:?}");
+    // Its primitive has no TEXCOORD_0: the whole texture, said once.
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(w[0].contains("TEXCOORD_0") && w[0].contains("all its texels"));
     let m = &p.materials[0];
     assert!((m.roughness.0 - 0.1).abs() < 1e-6 && (m.roughness.1 - 0.4).abs() < 1e-6);
     assert_eq!(m.metallic, Range(0.5, 0.5));
@@ -757,7 +759,9 @@ fn embedded_data_uri_textures_are_decoded() {
     std::fs::remove_file(dir.join("mr.png")).unwrap();
     std::fs::write(dir.join("s.gltf"), doc.to_string()).unwrap();
     let (p, w) = plan_of(&dir.join("s.gltf"));
-    assert!(w.is_empty(), "{w:?}");
+    // No TEXCOORD_0 on the primitive: the whole texture, one line.
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(w[0].contains("TEXCOORD_0"), "{w:?}");
     let m = &p.materials[0];
     assert!(
         (m.roughness.0 - 0.2).abs() < 1e-6 && (m.roughness.1 - 0.8).abs() < 1e-6,

@@ -18,5 +18,6 @@ mod lut;
 mod preview;
 mod probes;
 mod scene;
+mod scene_uv;
 mod stress;
 mod targets;

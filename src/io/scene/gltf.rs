@@ -3,13 +3,31 @@
 //! extensions) and the paper's glTF 1.0 form (`materials` an object, the
 //! `XYZ_materials_pbr` extension's `values`: albedo / metallic / roughness, each a
 //! scalar or a texture id; `../shared/paper.md`, section 6.1).
+//!
+//! glTF 2.0 textures are reduced over the texels the UVs of the primitives using the
+//! material can reach (`uv`, `math::raster`): the textureInfo's `texCoord` set (or
+//! `KHR_texture_transform`'s), its transform, the sampler's wrap modes, and one texel of
+//! margin for bilinear filtering. Mipmapped minification can also read block averages
+//! straddling a UV chart's border (see `math::raster`); the level-0 footprint is taken,
+//! as the issue asks. When a buffer, accessor or `TEXCOORD_n` is missing or broken,
+//! the whole texture, with one warning line. glTF 1.0 textures are reduced over all
+//! their texels.
+//!
+//! Why not the `gltf` crate: it validates the whole document before anything can be
+//! read, so one primitive naming a missing material or accessor makes the file
+//! unreadable, where this reader's policy is a warning and the conservative range for
+//! that material alone; and it wants every buffer loaded. Reading a VEC2 accessor and
+//! its indices with checked bounds is short.
 
+use super::uv::{self, Buffers, NoUvs, PrimitiveUvs, Transform};
 use super::{
-    bad, channel_range, file_channel_range, Channel, Feature, Range, Scene, SceneMaterial,
+    bad, channel_range, file_channel_range, warn_uvs, Channel, Feature, Range, Reach, Scene,
+    SceneMaterial,
 };
+use crate::math::raster::{cover, Coverage, Wrap};
 use crate::Result;
 use serde_json::Value;
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 /// The JSON and BIN chunks of a GLB container (glTF 2.0, "Binary glTF Layout").
@@ -61,7 +79,7 @@ pub(super) fn glb_chunks<'a>(path: &Path, bytes: &'a [u8]) -> Result<(&'a [u8], 
 struct Ctx<'a> {
     doc: &'a Value,
     dir: &'a Path,
-    bin: Option<&'a [u8]>,
+    buffers: Buffers<'a>,
 }
 
 /// Reads the used materials of a glTF document (2.0, or the paper's 1.0 form).
@@ -91,7 +109,7 @@ pub(super) fn read(
     let ctx = Ctx {
         doc: &doc,
         dir,
-        bin,
+        buffers: Buffers::new(&doc, dir, bin),
     };
     let version = doc["asset"]["version"].as_str().unwrap_or("");
     if doc["materials"].is_object() || version.starts_with('1') {
@@ -99,29 +117,44 @@ pub(super) fn read(
     } else {
         read_v2(&ctx, scene);
     }
+    // The buffers whose UVs decided a range are inputs too.
+    for p in ctx.buffers.files.take() {
+        if !scene.inputs.contains(&p) {
+            scene.inputs.push(p);
+        }
+    }
     Ok(())
 }
 
 /// glTF 2.0: every material index some primitive names (a primitive without one uses
 /// the spec's default material: metallic 1, roughness 1).
 fn read_v2(ctx: &Ctx<'_>, scene: &mut Scene) {
-    let mut used = BTreeSet::new();
+    // Material index -> the primitives that use it (mesh, primitive, JSON).
+    let mut used: BTreeMap<usize, Vec<Prim<'_>>> = BTreeMap::new();
     let mut default_used = false;
-    for mesh in ctx.doc["meshes"].as_array().into_iter().flatten() {
-        for prim in mesh["primitives"].as_array().into_iter().flatten() {
+    for (mi, mesh) in ctx.doc["meshes"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .enumerate()
+    {
+        for (pi, prim) in mesh["primitives"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .enumerate()
+        {
             match prim["material"].as_u64() {
-                Some(i) => {
-                    used.insert(i as usize);
-                }
+                Some(i) => used.entry(i as usize).or_default().push((mi, pi, prim)),
                 None => default_used = true,
             }
         }
     }
     let materials = ctx.doc["materials"].as_array().cloned().unwrap_or_default();
-    for i in used {
+    for (i, prims) in used {
         match materials.get(i) {
             Some(m) => {
-                let mat = material_v2(ctx, scene, m, i);
+                let mat = material_v2(ctx, scene, m, i, &prims);
                 scene.materials.push(mat);
             }
             None => {
@@ -145,6 +178,9 @@ fn read_v2(ctx: &Ctx<'_>, scene: &mut Scene) {
     }
 }
 
+/// A mesh primitive: mesh index, primitive index, its JSON.
+type Prim<'v> = (usize, usize, &'v Value);
+
 /// Extensions of a material that change nothing the IBL bake provides.
 const INERT: [&str; 3] = [
     "KHR_materials_emissive_strength",
@@ -156,8 +192,15 @@ fn num(v: &Value, default: f64) -> f64 {
     v.as_f64().unwrap_or(default)
 }
 
-/// factor x channel range of the texture that `info` (a textureInfo) names, or the
-/// factor alone when there is none.
+/// What a texture's range is reduced over: the primitives using the material, and the
+/// material's name for warnings.
+struct Uses<'u, 'v> {
+    prims: &'u [Prim<'v>],
+    material: &'u str,
+}
+
+/// factor x channel range of the texture that `info` (a textureInfo) names, over the
+/// texels the primitives' UVs reach, or the factor alone when there is none.
 fn factored(
     ctx: &Ctx<'_>,
     scene: &mut Scene,
@@ -165,20 +208,24 @@ fn factored(
     factor: f64,
     channel: Channel,
     what: &str,
+    uses: &Uses<'_, '_>,
 ) -> Range {
     match info["index"].as_u64() {
         None => Range::at(factor),
-        Some(t) => texture_range(ctx, scene, t as usize, channel, what).scaled(factor),
+        Some(t) => texture_range(ctx, scene, t as usize, info, channel, what, uses).scaled(factor),
     }
 }
 
-/// The range of `channel` over glTF 2.0 texture `t`.
+/// The range of `channel` over the texels of glTF 2.0 texture `t` (named by textureInfo
+/// `info`) that the primitives of `uses` reach.
 fn texture_range(
     ctx: &Ctx<'_>,
     scene: &mut Scene,
     t: usize,
+    info: &Value,
     channel: Channel,
     what: &str,
+    uses: &Uses<'_, '_>,
 ) -> Range {
     let tex = &ctx.doc["textures"][t];
     let Some(source) = tex["source"].as_u64() else {
@@ -188,16 +235,23 @@ fn texture_range(
         ));
         return Range::FULL;
     };
+    let uvwhat = format!("material {:?} texture {t}", uses.material);
+    let reach = |w: u32, h: u32| uv_coverage(ctx, tex, info, uses.prims, w, h);
+    let reach: &Reach<'_> = &reach;
     let image = &ctx.doc["images"][source as usize];
     if let Some(uri) = image["uri"].as_str() {
-        return file_channel_range(scene, ctx.dir, uri, channel, what);
+        return file_channel_range(scene, ctx.dir, uri, channel, what, Some((reach, &uvwhat)));
     }
     let bytes = image["bufferView"]
         .as_u64()
         .ok_or_else(|| format!("image {source} has neither uri nor bufferView"))
         .and_then(|bv| buffer_view(ctx, bv as usize));
-    match bytes.and_then(|b| channel_range(&b, channel)) {
-        Ok(r) => r,
+    match bytes.and_then(|b| channel_range(&b, channel, Some(reach))) {
+        Ok((r, None)) => r,
+        Ok((r, Some(why))) => {
+            warn_uvs(scene, &uvwhat, why);
+            r
+        }
         Err(why) => {
             scene.warnings.push(format!(
                 "{}: {what}: image {source} unusable ({why}); taking the full range 0-1",
@@ -208,33 +262,93 @@ fn texture_range(
     }
 }
 
-/// The bytes of a buffer view (the GLB's BIN chunk or an external buffer file).
-fn buffer_view(ctx: &Ctx<'_>, bv: usize) -> std::result::Result<Vec<u8>, String> {
-    let view = &ctx.doc["bufferViews"][bv];
-    let buffer = view["buffer"].as_u64().ok_or("bufferView without buffer")? as usize;
-    let offset = view["byteOffset"].as_u64().unwrap_or(0) as usize;
-    let len = view["byteLength"]
+/// The texels of a `w` x `h` texture `tex`, named by textureInfo `info`, that `prims`
+/// can sample: their `TEXCOORD_n` triangles after the texture transform, wrapped by the
+/// sampler, touched or within one texel (bilinear filtering, `math::raster`).
+fn uv_coverage(
+    ctx: &Ctx<'_>,
+    tex: &Value,
+    info: &Value,
+    prims: &[Prim<'_>],
+    w: u32,
+    h: u32,
+) -> std::result::Result<Coverage, NoUvs> {
+    let tt = &info["extensions"]["KHR_texture_transform"];
+    let set = tt["texCoord"]
         .as_u64()
-        .ok_or("bufferView without byteLength")? as usize;
-    let data: Vec<u8> = match ctx.doc["buffers"][buffer]["uri"].as_str() {
-        None if buffer == 0 => ctx.bin.ok_or("no BIN chunk")?.to_vec(),
-        None => return Err(format!("buffer {buffer} has no uri")),
-        Some(uri) if uri.starts_with("data:") => super::data_uri(uri)?,
-        Some(uri) => {
-            let p = ctx.dir.join(super::percent_decode(uri));
-            std::fs::read(&p).map_err(|e| format!("{}: {e}", p.display()))?
-        }
+        .or_else(|| info["texCoord"].as_u64())
+        .unwrap_or(0);
+    let transforms = if tt.is_object() {
+        Transform::from_ext(tt)
+    } else {
+        vec![Transform::IDENTITY]
     };
-    data.get(offset..offset.saturating_add(len))
-        .map(<[u8]>::to_vec)
-        .ok_or_else(|| format!("bufferView {bv} runs past its buffer"))
+    // glTF 2.0, "Samplers": without a sampler, repeat wrapping.
+    let sampler = match tex["sampler"].as_u64() {
+        None => &Value::Null,
+        Some(s) => match &ctx.doc["samplers"][s as usize] {
+            v @ Value::Object(_) => v,
+            _ => return Err(NoUvs::Here(format!("sampler {s} does not exist"))),
+        },
+    };
+    let wrap = |key: &str| match sampler[key].as_u64() {
+        None | Some(10497) => Ok(Wrap::Repeat),
+        Some(33071) => Ok(Wrap::ClampToEdge),
+        Some(33648) => Ok(Wrap::MirroredRepeat),
+        Some(x) => Err(NoUvs::Here(format!(
+            "sampler {key} {x} is not a glTF wrap mode"
+        ))),
+    };
+    let wrap = [wrap("wrapS")?, wrap("wrapT")?];
+    let mut uvs = Vec::with_capacity(prims.len());
+    let mut triangles = 0u64;
+    for &(mi, pi, prim) in prims {
+        let p = PrimitiveUvs::read(
+            ctx.doc,
+            &ctx.buffers,
+            prim,
+            set,
+            &format!("mesh {mi} primitive {pi}"),
+        )?;
+        triangles = triangles.saturating_add(p.triangles() as u64);
+        uvs.push(p);
+    }
+    // Work in proportion to the facts: the texture's texels and the triangles read.
+    let texels = u64::from(w) * u64::from(h);
+    let budget = texels
+        .saturating_mul(16)
+        .saturating_add(triangles.saturating_mul(64 * transforms.len() as u64))
+        .saturating_add(1 << 20);
+    let tris = uvs
+        .iter()
+        .flat_map(|p| transforms.iter().flat_map(move |t| p.iter(t)));
+    Ok(cover(w, h, wrap, 1, budget, tris))
+}
+
+/// The bytes of a buffer view (the GLB's BIN chunk, a data: URI or an external buffer
+/// file).
+fn buffer_view(ctx: &Ctx<'_>, bv: usize) -> std::result::Result<Vec<u8>, String> {
+    match uv::view(ctx.doc, &ctx.buffers, bv) {
+        Ok((b, _)) => Ok(b.to_vec()),
+        Err(NoUvs::Buffer(e) | NoUvs::Here(e)) => Err(e),
+    }
 }
 
 /// One glTF 2.0 material.
-fn material_v2(ctx: &Ctx<'_>, scene: &mut Scene, m: &Value, i: usize) -> SceneMaterial {
+fn material_v2(
+    ctx: &Ctx<'_>,
+    scene: &mut Scene,
+    m: &Value,
+    i: usize,
+    prims: &[Prim<'_>],
+) -> SceneMaterial {
     let name = m["name"]
         .as_str()
         .map_or_else(|| format!("material {i}"), str::to_string);
+    let uses = Uses {
+        prims,
+        material: &name,
+    };
     let what = |s: &str| format!("material {name:?} {s}");
     let exts = m["extensions"].as_object().cloned().unwrap_or_default();
     if exts.contains_key("KHR_materials_unlit") {
@@ -248,8 +362,8 @@ fn material_v2(ctx: &Ctx<'_>, scene: &mut Scene, m: &Value, i: usize) -> SceneMa
     let rf = num(&pbr["roughnessFactor"], 1.0);
     let mf = num(&pbr["metallicFactor"], 1.0);
     let tex = &pbr["metallicRoughnessTexture"];
-    let roughness = factored(ctx, scene, tex, rf, Channel::G, &what("roughness"));
-    let metallic = factored(ctx, scene, tex, mf, Channel::B, &what("metallic"));
+    let roughness = factored(ctx, scene, tex, rf, Channel::G, &what("roughness"), &uses);
+    let metallic = factored(ctx, scene, tex, mf, Channel::B, &what("metallic"), &uses);
     let mut mat = SceneMaterial::lit(name.clone(), roughness, metallic);
     for (ext, v) in &exts {
         match ext.as_str() {
@@ -265,6 +379,7 @@ fn material_v2(ctx: &Ctx<'_>, scene: &mut Scene, m: &Value, i: usize) -> SceneMa
                         f,
                         Channel::G,
                         &what("clearcoat roughness"),
+                        &uses,
                     ));
                 }
             }
@@ -284,6 +399,7 @@ fn material_v2(ctx: &Ctx<'_>, scene: &mut Scene, m: &Value, i: usize) -> SceneMa
                         f,
                         Channel::A,
                         &what("sheen roughness"),
+                        &uses,
                     ));
                 }
             }
@@ -353,7 +469,9 @@ fn read_v1(ctx: &Ctx<'_>, scene: &mut Scene) {
                         .and_then(|img| ctx.doc["images"][img]["uri"].as_str());
                     match uri {
                         // A dedicated map: its first channel.
-                        Some(uri) => file_channel_range(scene, ctx.dir, uri, Channel::R, &what),
+                        Some(uri) => {
+                            file_channel_range(scene, ctx.dir, uri, Channel::R, &what, None)
+                        }
                         None => {
                             scene.warnings.push(format!(
                                 "{}: {what}: texture {tex:?} or its image is missing; taking the full range 0-1",

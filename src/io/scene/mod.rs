@@ -11,10 +11,13 @@
 //! file and the position.
 
 mod gltf;
+mod uv;
 mod x3d;
 
+use crate::math::raster::Coverage;
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
+use uv::NoUvs;
 
 /// A closed interval `[min, max]`.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
@@ -191,14 +194,46 @@ enum Channel {
     A = 3,
 }
 
-/// The [min, max] of `channel` over every texel of an encoded image (PNG), in [0, 1].
-/// `None` (with the reason) when it cannot be decoded.
-fn channel_range(bytes: &[u8], channel: Channel) -> std::result::Result<Range, String> {
+/// The texels a reduction runs over, given the decoded texture's width and height:
+/// those the UVs reach, or why they are unknown (then every texel).
+type Reach<'r> = dyn Fn(u32, u32) -> std::result::Result<Coverage, NoUvs> + 'r;
+
+/// The [min, max] of `channel` over the texels of an encoded image (PNG) that `reach`
+/// covers (every texel without it, or when it gives a reason, which comes back), in
+/// [0, 1]. Bilinear filtering interpolates between texels, and a box-filtered mip
+/// averages them, so the values sampled from a set of texels stay in that set's range.
+/// `Err` (with the reason) when the image cannot be decoded.
+fn channel_range(
+    bytes: &[u8],
+    channel: Channel,
+    reach: Option<&Reach<'_>>,
+) -> std::result::Result<(Range, Option<NoUvs>), String> {
     let img = image::load_from_memory(bytes).map_err(|e| e.to_string())?;
     let rgba = img.into_rgba32f();
+    let (w, h) = rgba.dimensions();
+    let (cov, why) = match reach.map(|r| r(w, h)) {
+        None => (None, None),
+        Some(Ok(c)) if c.over_budget => (
+            None,
+            Some(NoUvs::Here(
+                "the UV coverage ran past its work budget".into(),
+            )),
+        ),
+        Some(Ok(c)) if c.count() == 0 => (
+            None,
+            Some(NoUvs::Here(
+                "its primitives reach no texel (no triangles)".into(),
+            )),
+        ),
+        Some(Ok(c)) => (Some(c), None),
+        Some(Err(e)) => (None, Some(e)),
+    };
     let c = channel as usize;
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for p in rgba.pixels() {
+    for (k, p) in rgba.pixels().enumerate() {
+        if cov.as_ref().is_some_and(|m| !m.mask()[k]) {
+            continue;
+        }
         let v = f64::from(p.0[c]);
         lo = lo.min(v);
         hi = hi.max(v);
@@ -206,30 +241,56 @@ fn channel_range(bytes: &[u8], channel: Channel) -> std::result::Result<Range, S
     if lo > hi {
         return Err("the image has no texels".into());
     }
-    Ok(Range(lo.clamp(0.0, 1.0), hi.clamp(0.0, 1.0)))
+    Ok((Range(lo.clamp(0.0, 1.0), hi.clamp(0.0, 1.0)), why))
 }
 
-/// Reads a texture file `uri` relative to `dir` and reduces `channel` to its range;
-/// on failure pushes a warning and gives the full range.
+/// Pushes the one-line warning for UVs that are unknown (`uvwhat` names the material
+/// and texture), once per distinct line: a missing buffer is said once for the file.
+fn warn_uvs(scene: &mut Scene, uvwhat: &str, why: NoUvs) {
+    let msg = match why {
+        NoUvs::Buffer(why) => format!(
+            "{}: {why}; textures whose UVs it holds are reduced over all their texels",
+            scene.path.display()
+        ),
+        NoUvs::Here(why) => format!(
+            "{}: {uvwhat}: {why}; reducing it over all its texels",
+            scene.path.display()
+        ),
+    };
+    if !scene.warnings.contains(&msg) {
+        scene.warnings.push(msg);
+    }
+}
+
+/// Reads a texture file `uri` relative to `dir` and reduces `channel` to its range over
+/// the texels `reach` covers (see [`channel_range`]; `uvwhat` names the texture in a
+/// warning when its UVs are unknown); on failure pushes a warning and gives the full
+/// range.
 fn file_channel_range(
     scene: &mut Scene,
     dir: &Path,
     uri: &str,
     channel: Channel,
     what: &str,
+    reach: Option<(&Reach<'_>, &str)>,
 ) -> Range {
+    let r = reach.map(|(r, _)| r);
     let result = if uri.starts_with("data:") {
-        data_uri(uri).and_then(|b| channel_range(&b, channel))
+        data_uri(uri).and_then(|b| channel_range(&b, channel, r))
     } else {
         let p = dir.join(percent_decode(uri));
         let read = std::fs::read(&p).map_err(|e| format!("{}: {e}", p.display()));
         if read.is_ok() && !scene.inputs.contains(&p) {
             scene.inputs.push(p.clone());
         }
-        read.and_then(|b| channel_range(&b, channel))
+        read.and_then(|b| channel_range(&b, channel, r))
     };
     match result {
-        Ok(r) => r,
+        Ok((r, None)) => r,
+        Ok((r, Some(why))) => {
+            warn_uvs(scene, reach.map_or("", |(_, w)| w), why);
+            r
+        }
         Err(why) => {
             let msg = format!(
                 "{}: {what}: texture {uri:?} unusable ({why}); taking the full range 0-1",
@@ -242,7 +303,7 @@ fn file_channel_range(
 }
 
 /// `%20` and friends in a URI.
-fn percent_decode(s: &str) -> String {
+pub(super) fn percent_decode(s: &str) -> String {
     let b = s.as_bytes();
     let mut out = Vec::with_capacity(b.len());
     let mut i = 0;

@@ -126,7 +126,7 @@ fn physical(scene: &mut Scene, dir: &Path, n: Node<'_, '_>, name: String) -> Sce
             (f, Some((t, ch))) => {
                 let w = format!("material {name:?} {what}");
                 let r = match first_url(t) {
-                    Some(url) => file_channel_range(scene, dir, &url, ch, &w),
+                    Some(url) => file_channel_range(scene, dir, &url, ch, &w, None),
                     None => {
                         scene.warnings.push(format!(
                             "{}: {w}: texture without url; taking the full range 0-1",
