@@ -520,7 +520,12 @@ fn trilinear(
 /// Bakes `probe` for `scene` and in full (64 -> 4: five levels), then samples every
 /// (direction, roughness) the materials reach from both and asserts equality; returns
 /// whether some level differs (the fill), so a test can also show the bakes differ.
-fn skip_is_never_wrong(dir: &Path, probe: &Path, scene: &Path, mapping: RoughnessMapping) -> bool {
+pub(crate) fn skip_is_never_wrong(
+    dir: &Path,
+    probe: &Path,
+    scene: &Path,
+    mapping: RoughnessMapping,
+) -> bool {
     let map = mapping.name();
     let bake = |out: &str, with_scene: bool| {
         let mut args = vec![
@@ -639,7 +644,7 @@ fn skip_is_never_wrong(dir: &Path, probe: &Path, scene: &Path, mapping: Roughnes
     differs
 }
 
-fn sample_probe(dir: &Path) -> PathBuf {
+pub(crate) fn sample_probe(dir: &Path) -> PathBuf {
     let probe = dir.join("probe.exr");
     // Structured content: a bright spot and gradients, so every mip differs.
     write_probe(&probe, 128, 64, |x, y| {

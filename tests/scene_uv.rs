@@ -402,3 +402,24 @@ fn scene_uv_shared_scenes_without_buffers_warn_once_per_buffer() {
         assert!(missing[0].contains("all their texels"), "{missing:?}");
     }
 }
+
+/// Skipping stays right when the range comes from the UVs: every (direction, roughness)
+/// the UV-limited material reaches is equal in the scene-aware and the full bake.
+#[test]
+fn scene_uv_skipping_is_never_wrong_with_uv_limited_ranges() {
+    let dir = test_dir("scene-uv-proof");
+    write_split_png(&dir);
+    let bin = quad([0.7, 0.1], [0.9, 0.9]);
+    std::fs::write(dir.join("s.bin"), &bin).unwrap();
+    let p = dir.join("uv.gltf");
+    std::fs::write(&p, doc(bin.len(), json!({"index": 0}), None).to_string()).unwrap();
+    assert!(close(read_scene(&p).unwrap().materials[0].roughness, RIGHT));
+    let probe = crate::scene::sample_probe(&dir);
+    // 0.3..0.4 skips mip 0 and the roughest ones: the bakes differ (the fill).
+    assert!(crate::scene::skip_is_never_wrong(
+        &dir,
+        &probe,
+        &p,
+        RoughnessMapping::Linear
+    ));
+}
