@@ -325,7 +325,8 @@ fn scene_uv_unknown_or_hostile_uvs_take_the_whole_texture_with_one_line() {
     // Hostile accessors: counts, strides and offsets far past the buffer, an index past
     // the vertices, a sparse accessor, a view past its buffer. Never a panic or a huge
     // allocation: one line each and the whole texture.
-    let cases: [(&str, fn(&mut Value), &str); 7] = [
+    type Case = (&'static str, fn(&mut Value), &'static str);
+    let cases: [Case; 7] = [
         (
             "count",
             |d| d["accessors"][0]["count"] = json!(4_000_000_000_000u64),

@@ -8,8 +8,8 @@
 //! material can reach (`uv`, `math::raster`): the textureInfo's `texCoord` set (or
 //! `KHR_texture_transform`'s), its transform, the sampler's wrap modes, and one texel of
 //! margin for bilinear filtering. Mipmapped minification can also read block averages
-//! straddling a UV chart's border (see `math::raster`); the level-0 footprint is taken,
-//! as the issue asks. When a buffer, accessor or `TEXCOORD_n` is missing or broken,
+//! straddling a UV chart's border; the level-0 footprint is taken (the choice and its
+//! bound are argued in `math::raster`). When a buffer, accessor or `TEXCOORD_n` is missing or broken,
 //! the whole texture, with one warning line. glTF 1.0 textures are reduced over all
 //! their texels.
 //!
