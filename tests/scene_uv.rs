@@ -424,3 +424,66 @@ fn scene_uv_skipping_is_never_wrong_with_uv_limited_ranges() {
         RoughnessMapping::Linear
     ));
 }
+
+/// X3D: an `IndexedFaceSet`'s `TextureCoordinate` decides (t runs up the image), a
+/// material `USE`d by a second shape takes the union, and a broken index is one line
+/// and the whole texture.
+#[test]
+fn scene_uv_x3d_texture_coordinates() {
+    let dir = test_dir("scene-uv-x3d");
+    write_split_png(&dir);
+    let shape = |mat: &str, st: &str, index: &str| {
+        format!(
+            r#"<Shape><Appearance>{mat}</Appearance>
+  <IndexedFaceSet coordIndex="0 1 2 3 -1" texCoordIndex="{index}">
+    <Coordinate point="0 0 0, 1 0 0, 1 1 0, 0 1 0"/>
+    <TextureCoordinate point="{st}"/>
+  </IndexedFaceSet></Shape>"#
+        )
+    };
+    let def = r#"<PhysicalMaterial DEF="m" roughness="0.5" metallic="1">
+      <ImageTexture url='"split.png"' containerField="metallicRoughnessTexture"/></PhysicalMaterial>"#;
+    let write = |name: &str, shapes: &[String]| {
+        let p = dir.join(name);
+        let x3d = format!("<X3D><Scene>{}</Scene></X3D>", shapes.concat());
+        std::fs::write(&p, x3d).unwrap();
+        read_scene(&p).unwrap()
+    };
+    // s 0.7..0.9 (right half), t 0.5..0.85: image rows from v = 1 - t = 0.15..0.5, rows
+    // 1..9 with the margin: G 156..184 (rows 7..14 if t were taken as v).
+    let right = shape(def, "0.7 0.5, 0.9 0.5, 0.9 0.85, 0.7 0.85", "0 1 2 3 -1");
+    let s = write("right.x3d", std::slice::from_ref(&right));
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let want = Range(156.0 / 255.0 * F, 184.0 / 255.0 * F);
+    assert!(
+        close(s.materials[0].roughness, want),
+        "{:?}",
+        s.materials[0]
+    );
+    assert_eq!(s.materials[0].metallic, Range(1.0, 1.0));
+    // The same material on a second shape in the left half: the union.
+    let left = shape(
+        r#"<PhysicalMaterial USE="m"/>"#,
+        "0.1 0.1, 0.3 0.1, 0.3 0.3, 0.1 0.3",
+        "0 1 2 3 -1",
+    );
+    let s = write("union.x3d", &[right.clone(), left]);
+    assert_eq!(s.materials.len(), 1);
+    let want = Range(13.0 / 255.0 * F, 184.0 / 255.0 * F);
+    assert!(
+        close(s.materials[0].roughness, want),
+        "{:?}",
+        s.materials[0]
+    );
+    assert_eq!(s.materials[0].metallic, Range(0.0, 1.0));
+    // An index past the four points: one line, the whole texture.
+    let bad = shape(def, "0.7 0.5, 0.9 0.5, 0.9 0.85, 0.7 0.85", "0 1 2 9 -1");
+    let s = write("bad.x3d", &[bad]);
+    assert_eq!(s.warnings.len(), 1, "{:?}", s.warnings);
+    assert!(s.warnings[0].contains("past the 4"), "{:?}", s.warnings);
+    assert!(close(s.materials[0].roughness, WHOLE));
+    // A Box spans the whole texture: no warning.
+    let bx = format!("<Shape><Appearance>{def}</Appearance><Box/></Shape>");
+    let s = write("box.x3d", &[bx]);
+    assert!(s.warnings.is_empty() && close(s.materials[0].roughness, WHOLE));
+}
