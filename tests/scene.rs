@@ -340,7 +340,9 @@ fn paper_gltf1_and_x3d_forms() {
     });
     std::fs::write(dir.join("v1.gltf"), doc.to_string()).unwrap();
     let (p, w) = plan_of(&dir.join("v1.gltf"));
-    assert!(w.is_empty(), "{w:?}");
+    // The primitive has no TEXCOORD_0: the whole map, said once.
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(w[0].contains("TEXCOORD_0"), "{w:?}");
     assert_eq!(p.materials.len(), 2);
     let metal = p.materials.iter().find(|m| m.name == "pbr_metal").unwrap();
     // The dedicated roughness map's first channel (R = 0 in mr.png).

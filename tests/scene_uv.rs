@@ -15,13 +15,14 @@ const F: f64 = 0.5;
 
 /// A 16 x 16 metallic-roughness PNG, `split.png`: the left half (x < 8) has G 13
 /// (roughness 0.051) and B 0; the right half G 153..=204 by row (roughness 0.6..0.8)
-/// and B 255 (metallic 1).
+/// and B 255 (metallic 1). R = G (for a dedicated roughness map's first channel).
 fn write_split_png(dir: &Path) {
     let img = image::RgbaImage::from_fn(16, 16, |x, y| {
         if x < 8 {
-            image::Rgba([0, 13, 0, 255])
+            image::Rgba([13, 13, 0, 255])
         } else {
-            image::Rgba([0, (153 + (51 * y + 7) / 15) as u8, 255, 255])
+            let g = (153 + (51 * y + 7) / 15) as u8;
+            image::Rgba([g, g, 255, 255])
         }
     });
     img.save(dir.join("split.png")).unwrap();
@@ -486,4 +487,61 @@ fn scene_uv_x3d_texture_coordinates() {
     let bx = format!("<Shape><Appearance>{def}</Appearance><Box/></Shape>");
     let s = write("box.x3d", &[bx]);
     assert!(s.warnings.is_empty() && close(s.materials[0].roughness, WHOLE));
+}
+
+/// The paper's glTF 1.0 form: id-keyed accessors, views, buffers and samplers; every
+/// texture reads TEXCOORD_0.
+#[test]
+fn scene_uv_paper_gltf1_accessors() {
+    let dir = test_dir("scene-uv-gltf1");
+    write_split_png(&dir);
+    // u 1.2..1.5: the last column under CLAMP_TO_EDGE, columns 2..9 under REPEAT.
+    let bin = quad([1.2, 0.1], [1.5, 0.9]);
+    std::fs::write(dir.join("s.bin"), &bin).unwrap();
+    let doc = |sampler: Value| {
+        json!({
+            "extensionsUsed": ["XYZ_materials_pbr"],
+            "materials": {"rough": {"extensions": {"XYZ_materials_pbr": {"technique": "PBR",
+                "values": {"metallic": 1.0, "roughness": "rtex"}}}}},
+            "meshes": {"m": {"primitives": [{"attributes": {"TEXCOORD_0": "uv"},
+                "indices": "ix", "material": "rough"}]}},
+            "accessors": {
+                "uv": {"bufferView": "bv_uv", "byteOffset": 0, "byteStride": 8,
+                    "componentType": 5126, "count": 4, "type": "VEC2"},
+                "ix": {"bufferView": "bv_ix", "byteOffset": 0, "componentType": 5123,
+                    "count": 6, "type": "SCALAR"}},
+            "bufferViews": {
+                "bv_uv": {"buffer": "b", "byteOffset": 0, "byteLength": 32},
+                "bv_ix": {"buffer": "b", "byteOffset": 32, "byteLength": 12}},
+            "buffers": {"b": {"uri": "s.bin", "byteLength": bin.len()}},
+            "textures": {"rtex": {"source": "img", "sampler": "smp"}},
+            "samplers": {"smp": sampler},
+            "images": {"img": {"uri": "split.png"}}
+        })
+    };
+    let read = |name: &str, d: Value| {
+        let p = dir.join(name);
+        std::fs::write(&p, d.to_string()).unwrap();
+        read_scene(&p).unwrap()
+    };
+    let s = read("clamp.gltf", doc(json!({"wrapS": 33071, "wrapT": 33071})));
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    assert!(
+        close(s.materials[0].roughness, Range(0.6, 0.8)),
+        "{:?}",
+        s.materials
+    );
+    let s = read("repeat.gltf", doc(json!({})));
+    assert!(
+        close(s.materials[0].roughness, Range(13.0 / 255.0, 0.8)),
+        "{:?}",
+        s.materials
+    );
+    // A missing buffer: one line, the whole map.
+    let mut d = doc(json!({"wrapS": 33071, "wrapT": 33071}));
+    d["buffers"]["b"]["uri"] = json!("gone.bin");
+    let s = read("gone.gltf", d);
+    assert_eq!(s.warnings.len(), 1, "{:?}", s.warnings);
+    assert!(s.warnings[0].contains("gone.bin"));
+    assert!(close(s.materials[0].roughness, Range(13.0 / 255.0, 0.8)));
 }

@@ -10,8 +10,9 @@
 //! margin for bilinear filtering. Mipmapped minification can also read block averages
 //! straddling a UV chart's border; the level-0 footprint is taken (the choice and its
 //! bound are argued in `math::raster`). When a buffer, accessor or `TEXCOORD_n` is missing or broken,
-//! the whole texture, with one warning line. glTF 1.0 textures are reduced over all
-//! their texels.
+//! the whole texture, with one warning line. The paper's glTF 1.0 form is read the same
+//! way (id-keyed accessors, buffer views and buffers, `byteStride` on the accessor,
+//! `TEXCOORD_0` for every texture).
 //!
 //! Why not the `gltf` crate: it validates the whole document before anything can be
 //! read, so one primitive naming a missing material or accessor makes the file
@@ -27,7 +28,7 @@ use super::{
 use crate::math::raster::{cover, Coverage, Wrap};
 use crate::Result;
 use serde_json::Value;
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeMap;
 use std::path::Path;
 
 /// The JSON and BIN chunks of a GLB container (glTF 2.0, "Binary glTF Layout").
@@ -145,7 +146,10 @@ fn read_v2(ctx: &Ctx<'_>, scene: &mut Scene) {
             .enumerate()
         {
             match prim["material"].as_u64() {
-                Some(i) => used.entry(i as usize).or_default().push((mi, pi, prim)),
+                Some(i) => used
+                    .entry(i as usize)
+                    .or_default()
+                    .push((mi.to_string(), pi, prim)),
                 None => default_used = true,
             }
         }
@@ -178,8 +182,8 @@ fn read_v2(ctx: &Ctx<'_>, scene: &mut Scene) {
     }
 }
 
-/// A mesh primitive: mesh index, primitive index, its JSON.
-type Prim<'v> = (usize, usize, &'v Value);
+/// A mesh primitive: its mesh (index, or 1.0 key), primitive index, its JSON.
+type Prim<'v> = (String, usize, &'v Value);
 
 /// Extensions of a material that change nothing the IBL bake provides.
 const INERT: [&str; 3] = [
@@ -245,7 +249,7 @@ fn texture_range(
     let bytes = image["bufferView"]
         .as_u64()
         .ok_or_else(|| format!("image {source} has neither uri nor bufferView"))
-        .and_then(|bv| buffer_view(ctx, bv as usize));
+        .and_then(|bv| buffer_view(ctx, &Value::from(bv)));
     match bytes.and_then(|b| channel_range(&b, channel, Some(reach))) {
         Ok((r, None)) => r,
         Ok((r, Some(why))) => {
@@ -284,9 +288,9 @@ fn uv_coverage(
         vec![Transform::IDENTITY]
     };
     // glTF 2.0, "Samplers": without a sampler, repeat wrapping.
-    let sampler = match tex["sampler"].as_u64() {
-        None => &Value::Null,
-        Some(s) => match &ctx.doc["samplers"][s as usize] {
+    let sampler = match &tex["sampler"] {
+        s if !uv::is_id(s) => &Value::Null,
+        s => match uv::at(&ctx.doc["samplers"], s) {
             v @ Value::Object(_) => v,
             _ => return Err(NoUvs::Here(format!("sampler {s} does not exist"))),
         },
@@ -302,7 +306,7 @@ fn uv_coverage(
     let wrap = [wrap("wrapS")?, wrap("wrapT")?];
     let mut uvs = Vec::with_capacity(prims.len());
     let mut triangles = 0u64;
-    for &(mi, pi, prim) in prims {
+    for (mi, pi, prim) in prims {
         let p = PrimitiveUvs::read(
             ctx.doc,
             &ctx.buffers,
@@ -327,7 +331,7 @@ fn uv_coverage(
 
 /// The bytes of a buffer view (the GLB's BIN chunk, a data: URI or an external buffer
 /// file).
-fn buffer_view(ctx: &Ctx<'_>, bv: usize) -> std::result::Result<Vec<u8>, String> {
+fn buffer_view(ctx: &Ctx<'_>, bv: &Value) -> std::result::Result<Vec<u8>, String> {
     match uv::view(ctx.doc, &ctx.buffers, bv) {
         Ok((b, _)) => Ok(b.to_vec()),
         Err(NoUvs::Buffer(e) | NoUvs::Here(e)) => Err(e),
@@ -431,19 +435,22 @@ fn material_v2(
 /// The paper's glTF 1.0 form: materials, meshes, textures and images are objects keyed
 /// by id; a mesh primitive names its material by id.
 fn read_v1(ctx: &Ctx<'_>, scene: &mut Scene) {
-    let mut used = BTreeSet::new();
-    for mesh in ctx.doc["meshes"]
-        .as_object()
-        .into_iter()
-        .flat_map(|m| m.values())
-    {
-        for prim in mesh["primitives"].as_array().into_iter().flatten() {
+    let mut used: BTreeMap<String, Vec<Prim<'_>>> = BTreeMap::new();
+    for (mid, mesh) in ctx.doc["meshes"].as_object().into_iter().flatten() {
+        for (pi, prim) in mesh["primitives"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .enumerate()
+        {
             if let Some(id) = prim["material"].as_str() {
-                used.insert(id.to_string());
+                used.entry(id.to_string())
+                    .or_default()
+                    .push((format!("{mid:?}"), pi, prim));
             }
         }
     }
-    for id in used {
+    for (id, prims) in used {
         let m = &ctx.doc["materials"][id.as_str()];
         let name = m["name"].as_str().unwrap_or(&id).to_string();
         let pbr = &m["extensions"]["XYZ_materials_pbr"];
@@ -464,14 +471,25 @@ fn read_v1(ctx: &Ctx<'_>, scene: &mut Scene) {
             match &values[key] {
                 Value::Number(n) => Range::at(n.as_f64().unwrap_or(0.0)),
                 Value::String(tex) => {
-                    let uri = ctx.doc["textures"][tex.as_str()]["source"]
+                    let texture = &ctx.doc["textures"][tex.as_str()];
+                    let uri = texture["source"]
                         .as_str()
                         .and_then(|img| ctx.doc["images"][img]["uri"].as_str());
+                    // Every texture reads TEXCOORD_0 (section 6.1), no transform.
+                    let reach =
+                        |w: u32, h: u32| uv_coverage(ctx, texture, &Value::Null, &prims, w, h);
+                    let reach: &Reach<'_> = &reach;
+                    let uvwhat = format!("material {id:?} texture {tex:?}");
                     match uri {
                         // A dedicated map: its first channel.
-                        Some(uri) => {
-                            file_channel_range(scene, ctx.dir, uri, Channel::R, &what, None)
-                        }
+                        Some(uri) => file_channel_range(
+                            scene,
+                            ctx.dir,
+                            uri,
+                            Channel::R,
+                            &what,
+                            Some((reach, &uvwhat)),
+                        ),
                         None => {
                             scene.warnings.push(format!(
                                 "{}: {what}: texture {tex:?} or its image is missing; taking the full range 0-1",

@@ -23,38 +23,71 @@ pub(super) enum NoUvs {
     Here(String),
 }
 
+/// Element `id` of a glTF collection: an index into an array (2.0) or a key of an
+/// object (the paper's 1.0); `Null` when there is none.
+pub(super) fn at<'v>(coll: &'v Value, id: &Value) -> &'v Value {
+    const NONE: Value = Value::Null;
+    match id {
+        Value::Number(n) => n
+            .as_u64()
+            .and_then(|i| coll.as_array()?.get(usize::try_from(i).ok()?))
+            .unwrap_or(&NONE),
+        Value::String(k) => coll.as_object().and_then(|o| o.get(k)).unwrap_or(&NONE),
+        _ => &NONE,
+    }
+}
+
+/// Whether `id` can name a glTF element (an index or, in 1.0, a key).
+pub(super) fn is_id(id: &Value) -> bool {
+    id.is_u64() || id.is_string()
+}
+
+/// A buffer's bytes, or why it could not be read.
+type Loaded<'a> = Result<Cow<'a, [u8]>, String>;
+
 /// The buffers of a document, each read on first use.
 pub(super) struct Buffers<'a> {
     doc: &'a Value,
     dir: &'a Path,
     bin: Option<&'a [u8]>,
-    cells: Vec<OnceCell<Result<Cow<'a, [u8]>, String>>>,
+    /// By id (an index, or a 1.0 key): the JSON's own entries, no more.
+    cells: std::collections::BTreeMap<String, OnceCell<Loaded<'a>>>,
     /// Files read, for the scene's inputs.
     pub(super) files: std::cell::RefCell<Vec<PathBuf>>,
 }
 
 impl<'a> Buffers<'a> {
     pub(super) fn new(doc: &'a Value, dir: &'a Path, bin: Option<&'a [u8]>) -> Self {
-        let n = doc["buffers"].as_array().map_or(0, Vec::len);
+        let cells = match &doc["buffers"] {
+            Value::Array(a) => (0..a.len())
+                .map(|i| (i.to_string(), OnceCell::new()))
+                .collect(),
+            Value::Object(o) => o.keys().map(|k| (k.clone(), OnceCell::new())).collect(),
+            _ => std::collections::BTreeMap::new(),
+        };
         Buffers {
             doc,
             dir,
             bin,
-            cells: (0..n).map(|_| OnceCell::new()).collect(),
+            cells,
             files: std::cell::RefCell::new(Vec::new()),
         }
     }
 
     /// The bytes buffer `b` really has (the GLB's BIN chunk, a data: URI or a file).
-    pub(super) fn get(&self, b: usize) -> Result<&[u8], String> {
+    pub(super) fn get(&self, b: &Value) -> Result<&[u8], String> {
+        let key = match b {
+            Value::String(k) => k.clone(),
+            other => other.to_string(),
+        };
         let cell = self
             .cells
-            .get(b)
+            .get(&key)
             .ok_or_else(|| format!("buffer {b} does not exist"))?;
         let r = cell.get_or_init(|| {
-            let uri = self.doc["buffers"][b]["uri"].as_str();
+            let uri = at(&self.doc["buffers"], b)["uri"].as_str();
             match uri {
-                None if b == 0 => self
+                None if b.as_u64() == Some(0) => self
                     .bin
                     .map(Cow::Borrowed)
                     .ok_or_else(|| "buffer 0 has no uri and there is no GLB BIN chunk".into()),
@@ -81,16 +114,17 @@ impl<'a> Buffers<'a> {
 pub(super) fn view<'b>(
     doc: &Value,
     buffers: &'b Buffers<'_>,
-    bv: usize,
+    bv: &Value,
 ) -> Result<(&'b [u8], Option<usize>), NoUvs> {
-    let v = &doc["bufferViews"][bv];
+    let v = at(&doc["bufferViews"], bv);
     if !v.is_object() {
         return Err(NoUvs::Here(format!("bufferView {bv} does not exist")));
     }
-    let b = v["buffer"]
-        .as_u64()
-        .ok_or_else(|| NoUvs::Here(format!("bufferView {bv} has no buffer")))?;
-    let data = buffers.get(b as usize).map_err(NoUvs::Buffer)?;
+    let b = &v["buffer"];
+    if !is_id(b) {
+        return Err(NoUvs::Here(format!("bufferView {bv} has no buffer")));
+    }
+    let data = buffers.get(b).map_err(NoUvs::Buffer)?;
     let off = v["byteOffset"].as_u64().unwrap_or(0);
     let len = v["byteLength"]
         .as_u64()
@@ -199,11 +233,11 @@ impl Accessor<'_> {
 pub(super) fn accessor<'b>(
     doc: &Value,
     buffers: &'b Buffers<'_>,
-    a: usize,
+    a: &Value,
     kind: &str,
 ) -> Result<Accessor<'b>, NoUvs> {
     let here = |s: String| NoUvs::Here(format!("accessor {a}: {s}"));
-    let acc = &doc["accessors"][a];
+    let acc = at(&doc["accessors"], a);
     if !acc.is_object() {
         return Err(NoUvs::Here(format!("accessor {a} does not exist")));
     }
@@ -223,7 +257,8 @@ pub(super) fn accessor<'b>(
         .ok_or_else(|| here("no count".into()))?;
     let components = if kind == "VEC2" { 2 } else { 1 };
     let normalized = acc["normalized"].as_bool().unwrap_or(false);
-    let Some(bv) = acc["bufferView"].as_u64() else {
+    let bv = &acc["bufferView"];
+    if !is_id(bv) {
         // No bufferView and not sparse: every element is zero.
         return Ok(Accessor {
             data: &[],
@@ -232,10 +267,16 @@ pub(super) fn accessor<'b>(
             component,
             normalized,
         });
-    };
-    let (bytes, stride) = view(doc, buffers, bv as usize)?;
+    }
+    let (bytes, stride) = view(doc, buffers, bv)?;
     let elem = components * component.size();
-    let stride = stride.unwrap_or(elem);
+    // 2.0 puts byteStride on the view, the paper's 1.0 on the accessor; 0 is packed.
+    let stride = acc["byteStride"]
+        .as_u64()
+        .map(|s| s as usize)
+        .or(stride)
+        .filter(|&s| s != 0)
+        .unwrap_or(elem);
     if stride < elem {
         return Err(here(format!(
             "byteStride {stride} below its element size {elem}"
@@ -285,9 +326,10 @@ impl PrimitiveUvs<'_> {
     ) -> Result<PrimitiveUvs<'b>, NoUvs> {
         let attr = format!("TEXCOORD_{set}");
         let here = |s: String| NoUvs::Here(format!("{name}: {s}"));
-        let a = prim["attributes"][attr.as_str()]
-            .as_u64()
-            .ok_or_else(|| here(format!("has no {attr}")))?;
+        let a = &prim["attributes"][attr.as_str()];
+        if !is_id(a) {
+            return Err(here(format!("has no {attr}")));
+        }
         if prim["targets"]
             .as_array()
             .is_some_and(|t| t.iter().any(|t| t.get(attr.as_str()).is_some()))
@@ -298,14 +340,14 @@ impl PrimitiveUvs<'_> {
         if mode > 6 {
             return Err(here(format!("mode {mode} is not a glTF primitive mode")));
         }
-        let uv = accessor(doc, buffers, a as usize, "VEC2").map_err(|e| match e {
+        let uv = accessor(doc, buffers, a, "VEC2").map_err(|e| match e {
             NoUvs::Here(s) => here(s),
             b => b,
         })?;
-        let indices = match prim["indices"].as_u64() {
-            None => None,
-            Some(i) => {
-                let ix = accessor(doc, buffers, i as usize, "SCALAR").map_err(|e| match e {
+        let indices = match &prim["indices"] {
+            i if !is_id(i) => None,
+            i => {
+                let ix = accessor(doc, buffers, i, "SCALAR").map_err(|e| match e {
                     NoUvs::Here(s) => here(s),
                     b => b,
                 })?;
