@@ -207,7 +207,9 @@ fn synthetic_scenes_one_per_feature() {
     let tex = json!([{"pbrMetallicRoughness": {"roughnessFactor": 0.5, "metallicFactor": 0.5,
         "metallicRoughnessTexture": {"index": 0}}}]);
     let (p, w) = plan_of(&gltf2(&dir, "tex.gltf", tex));
-    assert!(w.is_empty(), "{w:?}");
+    // Its primitive has no TEXCOORD_0: the whole texture, said once.
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(w[0].contains("TEXCOORD_0") && w[0].contains("all its texels"));
     let m = &p.materials[0];
     assert!((m.roughness.0 - 0.1).abs() < 1e-6 && (m.roughness.1 - 0.4).abs() < 1e-6);
     assert_eq!(m.metallic, Range(0.5, 0.5));
@@ -338,7 +340,9 @@ fn paper_gltf1_and_x3d_forms() {
     });
     std::fs::write(dir.join("v1.gltf"), doc.to_string()).unwrap();
     let (p, w) = plan_of(&dir.join("v1.gltf"));
-    assert!(w.is_empty(), "{w:?}");
+    // The primitive has no TEXCOORD_0: the whole map, said once.
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(w[0].contains("TEXCOORD_0"), "{w:?}");
     assert_eq!(p.materials.len(), 2);
     let metal = p.materials.iter().find(|m| m.name == "pbr_metal").unwrap();
     // The dedicated roughness map's first channel (R = 0 in mr.png).
@@ -518,7 +522,12 @@ fn trilinear(
 /// Bakes `probe` for `scene` and in full (64 -> 4: five levels), then samples every
 /// (direction, roughness) the materials reach from both and asserts equality; returns
 /// whether some level differs (the fill), so a test can also show the bakes differ.
-fn skip_is_never_wrong(dir: &Path, probe: &Path, scene: &Path, mapping: RoughnessMapping) -> bool {
+pub(crate) fn skip_is_never_wrong(
+    dir: &Path,
+    probe: &Path,
+    scene: &Path,
+    mapping: RoughnessMapping,
+) -> bool {
     let map = mapping.name();
     let bake = |out: &str, with_scene: bool| {
         let mut args = vec![
@@ -637,7 +646,7 @@ fn skip_is_never_wrong(dir: &Path, probe: &Path, scene: &Path, mapping: Roughnes
     differs
 }
 
-fn sample_probe(dir: &Path) -> PathBuf {
+pub(crate) fn sample_probe(dir: &Path) -> PathBuf {
     let probe = dir.join("probe.exr");
     // Structured content: a bright spot and gradients, so every mip differs.
     write_probe(&probe, 128, 64, |x, y| {
@@ -757,7 +766,9 @@ fn embedded_data_uri_textures_are_decoded() {
     std::fs::remove_file(dir.join("mr.png")).unwrap();
     std::fs::write(dir.join("s.gltf"), doc.to_string()).unwrap();
     let (p, w) = plan_of(&dir.join("s.gltf"));
-    assert!(w.is_empty(), "{w:?}");
+    // No TEXCOORD_0 on the primitive: the whole texture, one line.
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(w[0].contains("TEXCOORD_0"), "{w:?}");
     let m = &p.materials[0];
     assert!(
         (m.roughness.0 - 0.2).abs() < 1e-6 && (m.roughness.1 - 0.8).abs() < 1e-6,
