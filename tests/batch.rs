@@ -679,3 +679,75 @@ fn scenes_in_a_batch_plan_each_job_and_their_files_are_inputs() {
         "a changed texture rebakes"
     );
 }
+
+#[test]
+fn a_job_takes_targets_and_shrink_as_bake_does() {
+    // `target` (a list or a comma-separated string) and `shrink` in a jobs file give
+    // the files `bake --target ... [--scene ... --shrink]` writes, byte for byte.
+    let dir = util::test_dir("batch_targets");
+    probes(&dir, 1, 64);
+    std::fs::write(
+        dir.join("jobs.toml"),
+        "[defaults]\nsize = 32\nmin-face = 8\nirradiance-size = 8\ntarget = \"three, babylon\"\n\n[[job]]\nprobe = \"probes/p0.exr\"\noutput = \"out/both\"\n\n[[job]]\nprobe = \"probes/p0.exr\"\noutput = \"out/bevy\"\ntarget = [\"bevy\"]\n",
+    )
+    .unwrap();
+    std::fs::create_dir(dir.join("out")).unwrap();
+    let o = iblbake(&["batch", "jobs.toml"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let args = ["--size", "32", "--min-face", "8", "--irradiance-size", "8"];
+    let bake = |out: &str, extra: &[&str]| {
+        let mut a = vec!["bake", "probes/p0.exr", "-o", out];
+        a.extend_from_slice(&args);
+        a.extend_from_slice(extra);
+        let o = iblbake(&a, &dir);
+        assert!(o.status.success(), "{}", stderr(&o));
+    };
+    bake("want-both", &["--target", "three,babylon"]);
+    bake("want-bevy", &["--target", "bevy"]);
+    for (got, want, file) in [
+        ("out/both/three", "want-both/three", "specular.ktx2"),
+        ("out/both/babylon", "want-both/babylon", "ibl.gltf"),
+        ("out/bevy", "want-bevy", "specular.ktx2"),
+    ] {
+        assert_eq!(
+            std::fs::read(dir.join(got).join(file)).unwrap(),
+            std::fs::read(dir.join(want).join(file)).unwrap(),
+            "{got}/{file}"
+        );
+    }
+    // `shrink` with a scene: the face `bake --scene --shrink` takes (one rough metal,
+    // r = 0.8: only the last mips are read, so a 256 face shrinks).
+    std::fs::write(
+        dir.join("rough.gltf"),
+        r#"{"asset": {"version": "2.0"}, "materials": [{"pbrMetallicRoughness": {"metallicFactor": 1.0, "roughnessFactor": 0.8}}], "meshes": [{"primitives": [{"attributes": {}, "material": 0}]}]}"#,
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("shrink.toml"),
+        "[defaults]\nirradiance-size = 8\n\n[[job]]\nprobe = \"probes/p0.exr\"\noutput = \"out/rough\"\nscene = \"rough.gltf\"\nshrink = true\n",
+    )
+    .unwrap();
+    let o = iblbake(&["batch", "shrink.toml"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let scene_bake = |out: &str, shrink: bool| {
+        let mut a = vec!["bake", "probes/p0.exr", "-o", out, "--irradiance-size", "8"];
+        a.extend_from_slice(&["--scene", "rough.gltf"]);
+        if shrink {
+            a.push("--shrink");
+        }
+        let o = iblbake(&a, &dir);
+        assert!(o.status.success(), "{}", stderr(&o));
+        std::fs::read(dir.join(out).join("specular.ktx2")).unwrap()
+    };
+    let got = std::fs::read(dir.join("out/rough/specular.ktx2")).unwrap();
+    assert_eq!(
+        got,
+        scene_bake("want-rough", true),
+        "a shrunk job equals bake --shrink"
+    );
+    assert_ne!(
+        got,
+        scene_bake("plain-rough", false),
+        "the scene offers a smaller face"
+    );
+}

@@ -6,6 +6,7 @@
 use crate::backend::BackendChoice;
 use crate::plan::settings::{BakeOptions, Output, QualityName};
 use crate::plan::specular::RoughnessMapping;
+use crate::plan::target::Target;
 use crate::texture::CubeFormat;
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use std::path::Path;
@@ -51,6 +52,11 @@ pub struct Entry {
     /// `--keep-background` (with `scene`).
     #[serde(alias = "keep_background")]
     pub keep_background: Option<bool>,
+    /// `--shrink` (with `scene`).
+    pub shrink: Option<bool>,
+    /// `--target`: a list, or one comma-separated string as on the command line.
+    #[serde(default, deserialize_with = "targets")]
+    pub target: Option<Vec<Target>>,
 }
 
 /// The whole file.
@@ -87,7 +93,9 @@ impl Entry {
             backend,
             no_lut_cache,
             scene,
-            keep_background
+            keep_background,
+            shrink,
+            target
         )
     }
 
@@ -104,27 +112,41 @@ impl Entry {
             outputs: self.outputs.clone().unwrap_or(d.outputs),
             quality: self.quality.map_or(d.quality, Into::into),
             sanitize: self.sanitize.unwrap_or(d.sanitize),
-            targets: d.targets,
+            targets: self.target.clone().unwrap_or(d.targets),
         }
     }
 }
 
 /// `outputs = ["specular", "sh"]` or `outputs = "specular,sh"`.
 fn outputs<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<Output>>, D::Error> {
-    struct V;
-    impl<'de> Visitor<'de> for V {
-        type Value = Vec<Output>;
+    list(d, "a list of outputs or a comma-separated string")
+}
+
+fn targets<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<Target>>, D::Error> {
+    list(d, "a list of targets or a comma-separated string")
+}
+
+/// A list of a closed set's names: a TOML array, or one comma-separated string as on
+/// the command line.
+fn list<'de, T, D>(d: D, what: &'static str) -> Result<Option<Vec<T>>, D::Error>
+where
+    T: serde::Deserialize<'de>,
+    D: Deserializer<'de>,
+{
+    struct V<T>(&'static str, std::marker::PhantomData<T>);
+    impl<'de, T: serde::Deserialize<'de>> Visitor<'de> for V<T> {
+        type Value = Vec<T>;
         fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-            f.write_str("a list of outputs or a comma-separated string")
+            f.write_str(self.0)
         }
-        fn visit_str<E: de::Error>(self, s: &str) -> Result<Vec<Output>, E> {
+        fn visit_str<E: de::Error>(self, s: &str) -> Result<Vec<T>, E> {
             s.split(',')
                 .map(str::trim)
                 .filter(|t| !t.is_empty())
-                .map(|t| Output::deserialize(de::value::StrDeserializer::<E>::new(t)))
+                .map(|t| T::deserialize(de::value::StrDeserializer::<E>::new(t)))
                 .collect()
         }
-        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<Output>, A::Error> {
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<T>, A::Error> {
             let mut v = Vec::new();
             while let Some(o) = seq.next_element()? {
                 v.push(o);
@@ -132,8 +154,8 @@ fn outputs<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<Output>>, D::Er
             Ok(v)
         }
     }
-    use serde::Deserialize;
-    d.deserialize_any(V).map(Some)
+    d.deserialize_any(V(what, std::marker::PhantomData))
+        .map(Some)
 }
 
 /// The 1-based line of byte `offset` in `text`.

@@ -245,7 +245,7 @@ impl Batch {
                             entry.outputs.as_deref(),
                             &scene,
                             entry.keep_background.unwrap_or(false),
-                            false,
+                            entry.shrink.unwrap_or(false),
                         )
                         .map_err(|e| bad(line, format!("{which}: {e}")))?;
                         warnings.extend(sb.warnings.iter().cloned());

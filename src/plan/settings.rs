@@ -507,8 +507,9 @@ impl BakeSettings {
     /// Peak memory of a bake of a probe of `probe_texels` texels read from a file of
     /// `file_bytes` bytes, in bytes. Measured (release, this machine kind): a level-0-only
     /// bake peaks at ~52 bytes per level-0 texel (the resample's pair of cubes, the
-    /// cubes, their RGBA copy and the encoded bytes); the mips add a third; the probe is
-    /// 12 bytes per texel plus its mask and the file's bytes while it decodes.
+    /// cubes, their RGBA copy and the encoded bytes); the mips add a third; the Charlie
+    /// chain ~43 more; the probe is 12 bytes per texel plus its mask and the file's bytes
+    /// while it decodes.
     #[must_use]
     pub fn memory_estimate(&self, probe_texels: u64, file_bytes: u64) -> u64 {
         let cube = |n: u32| 6 * u64::from(n) * u64::from(n);
@@ -526,9 +527,16 @@ impl BakeSettings {
         } else {
             0
         };
+        // The Charlie chain, its RGBA copy and encoded bytes, and the ring cells: measured
+        // +43 bytes per level-0 texel at face 512 (release, 125 -> 191 MB peak).
+        let charlie = if self.outputs.has(Output::Charlie) {
+            cube(self.face_size) * 48
+        } else {
+            0
+        };
         let source = self.fast.as_ref().map_or(0, |f| cube(f.source_size) * 60);
         const BASE: u64 = 64 << 20;
-        BASE + specular + irradiance + source + probe_texels * 13 + file_bytes
+        BASE + specular + irradiance + charlie + source + probe_texels * 13 + file_bytes
     }
 
     /// Fails if [`BakeSettings::memory_estimate`] exceeds `limit` bytes, saying what the
@@ -556,5 +564,31 @@ impl BakeSettings {
             ));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_charlie_chain_counts_in_the_memory_estimate() {
+        // Measured peak RSS (release, blender_sunset.hdr 2048 x 1024, face 512, CPU):
+        // specular 125 MB, specular + charlie 191 MB. The estimate covers both and
+        // grows by at least the measured difference.
+        let at = |outputs: Vec<Output>| {
+            BakeSettings::build(&BakeOptions {
+                size: 512,
+                outputs,
+                ..BakeOptions::default()
+            })
+            .unwrap()
+            .memory_estimate(2048 * 1024, 1_246_347)
+        };
+        let plain = at(vec![Output::Specular]);
+        let sheen = at(vec![Output::Specular, Output::Charlie]);
+        assert!(plain >= 125 << 20, "{plain}");
+        assert!(sheen >= 191 << 20, "{sheen}");
+        assert!(sheen - plain >= 66 << 20, "{}", sheen - plain);
     }
 }
