@@ -266,12 +266,29 @@ fn engine_mirror_x(levels: &Levels) -> Levels {
         .collect()
 }
 
-/// Babylon.js's decode of an `EXT_lights_image_based` face PNG into its cube face
-/// (`@babylonjs/core` 9.37.1): `fromRGBD(rgbd) = toLinearSpace(rgbd.rgb) / rgbd.a`
-/// with `toLinearSpace(c) = pow(c, 2.2)` (`helperFunctions`, lines 52-57, engine
-/// default without `USE_EXACT_SRGB_CONVERSIONS`), drawn from a texture created with
-/// `invertY = true` (`environmentTextureTools.pure.js`, `_OnImageReadyAsync`): face
-/// row j is PNG row n - 1 - j.
+/// Babylon.js's `toLinearSpace` with a default engine (`@babylonjs/core` 9.37.1
+/// `helperFunctions` lines 52-59, no `USE_EXACT_SRGB_CONVERSIONS`:
+/// `useExactSrgbConversions` defaults to false, `abstractEngine.pure.js` line 1236).
+fn babylon_linear(c: f64) -> f64 {
+    c.powf(2.2)
+}
+
+/// Babylon.js's decode of one RGBD texel into its RGBA16F cube: `fromRGBD(rgbd) =
+/// toLinearSpace(rgbd.rgb) / rgbd.a` (`helperFunctions` line 105) in the `rgbdDecode`
+/// post-process, written to the half-float render target WebGL2 offers
+/// (`environmentTextureTools.pure.js` lines 472-475, 483-502).
+fn babylon_rgbd(p: [u8; 4]) -> [f64; 3] {
+    let a = f64::from(p[3]) / 255.0;
+    std::array::from_fn(|c| {
+        let v = babylon_linear(f64::from(p[c]) / 255.0) / a;
+        half::f16::from_f64(v).to_f64()
+    })
+}
+
+/// Babylon.js's decode of an `EXT_lights_image_based` face PNG into its cube face,
+/// [`babylon_rgbd`] per texel, drawn from a texture created with `invertY = true`
+/// (`environmentTextureTools.pure.js`, `_OnImageReadyAsync`): face row j is PNG row
+/// n - 1 - j. These are the values the cube holds and Babylon filters.
 fn babylon_face(path: &Path) -> (usize, Vec<[f64; 3]>) {
     let dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
     let mut reader = dec.read_info().unwrap();
@@ -284,16 +301,14 @@ fn babylon_face(path: &Path) -> (usize, Vec<[f64; 3]>) {
     for y in 0..n {
         for i in 0..n {
             let p = &buf[(y * n + i) * 4..(y * n + i) * 4 + 4];
-            let a = f64::from(p[3]) / 255.0;
-            face[(n - 1 - y) * n + i] =
-                std::array::from_fn(|c| (f64::from(p[c]) / 255.0).powf(2.2) / a);
+            face[(n - 1 - y) * n + i] = babylon_rgbd([p[0], p[1], p[2], p[3]]);
         }
     }
     (n, face)
 }
 
-/// Babylon.js's specular lookup (`pbrBlockReflection`): `reflectionLOD =
-/// getLodFromAlphaG(vReflectionMicrosurfaceInfos.x, alphaG) *
+/// Babylon.js's specular lookup of the cube's stored values (`pbrBlockReflection`):
+/// `reflectionLOD = getLodFromAlphaG(vReflectionMicrosurfaceInfos.x, alphaG) *
 /// vReflectionMicrosurfaceInfos.y + vReflectionMicrosurfaceInfos.z`,
 /// `getLodFromAlphaG(size, a) = log2(size * a)` (`pbrIBLFunctions` line 5), `alphaG =
 /// square(roughness) + MINIMUMVARIANCE` (0.0005, `pbrHelperFunctions`), scale =
@@ -308,6 +323,28 @@ fn babylon_sample(levels: &Levels, size: f64, d: DVec3, r: f64) -> [f64; 3] {
         DVec3::new(-d.x, d.y, d.z),
         (size * alpha_g).log2() * scale,
     )
+}
+
+/// The radiance Babylon's PBR shader gets: the filtered lookup, then
+/// `environmentRadiance.rgb = toLinearSpace(environmentRadiance.rgb)`
+/// (`GAMMAREFLECTION`, `pbrBlockReflection.js` lines 120-122), on because the loader's
+/// `RawCubeTexture` keeps `BaseTexture`'s `gammaSpace = true` (`baseTexture.pure.js`
+/// line 467; `materialHelper.functions.js` line 756).
+fn babylon_radiance(levels: &Levels, size: f64, d: DVec3, r: f64) -> [f64; 3] {
+    babylon_sample(levels, size, d, r).map(babylon_linear)
+}
+
+/// `levels` with `f` applied to every texel.
+fn map_texels(levels: &Levels, f: impl Fn(&[f64; 3]) -> [f64; 3]) -> Levels {
+    levels.iter().map(|l| l.iter().map(&f).collect()).collect()
+}
+
+/// A contract texel as the babylon target should store it: pre-compensated (this
+/// test's own c^(1/2.2) in the target's f32) and through RGBD (the library's encoder,
+/// whose round trip io::png tests), then as Babylon decodes it.
+fn babylon_stored(t: &[f64; 3]) -> [f64; 3] {
+    let enc = t.map(|v| (f64::from((v as f32).max(0.0)).powf(1.0 / 2.2)) as f32);
+    babylon_rgbd(iblbake::io::png::rgbd_encode(enc).0)
 }
 
 #[test]
@@ -345,46 +382,95 @@ fn babylon_samples_the_contract() {
         .collect();
     let contract = ktx_levels(&dir.join("babylon/specular.ktx2"));
     assert_eq!(levels.len(), contract.len());
-    let err = worst(
-        |d, r| babylon_sample(&levels, size, d, r),
-        |d, r| contract_at(&contract, RoughnessMapping::Babylon, d, r),
-    );
-    // RGBD keeps a texel to half an 8-bit step of its gamma-encoded channels; with
-    // D capped at 1 (values below 1 are not scaled up) that is 2.2 * 0.5 / 255 / g of
-    // the brightest channel, g = its gamma-encoded value: ~1 % for this probe's dimmest
-    // texels (0.1-0.2).
-    assert!(err < 0.02, "Babylon lookup against the contract: {err}");
-    // Exactly: against the contract's texels each put through RGBD (the library's
-    // encoder, whose round trip io::png tests; this test's decoder is Babylon's).
-    let quantised: Levels = contract
-        .iter()
-        .map(|l| {
-            l.iter()
-                .map(|t| {
-                    let (p, _) = iblbake::io::png::rgbd_encode(t.map(|v| v as f32));
-                    let a = f64::from(p[3]) / 255.0;
-                    std::array::from_fn(|c| (f64::from(p[c]) / 255.0).powf(2.2) / a)
-                })
-                .collect()
-        })
-        .collect();
-    let exact = worst(
-        |d, r| babylon_sample(&levels, size, d, r),
-        |d, r| contract_at(&quantised, RoughnessMapping::Babylon, d, r),
-    );
+    let at_contract = |d, r| contract_at(&contract, RoughnessMapping::Babylon, d, r);
+
+    // Exactly: Babylon's lookup and linearisation of the files equal the contract's
+    // texels each stored as the target should (pre-compensated, RGBD, f16), sampled
+    // at the contract's (d, r) and then linearised as Babylon does.
+    let stored = map_texels(&contract, babylon_stored);
+    let stored_at =
+        |d, r| contract_at(&stored, RoughnessMapping::Babylon, d, r).map(babylon_linear);
+    let exact = worst(|d, r| babylon_radiance(&levels, size, d, r), stored_at);
     assert!(
         exact < 1e-9,
-        "Babylon lookup against the RGBD contract: {exact}"
+        "Babylon lookup against the stored contract: {exact}"
     );
-    // The contract's own cube through Babylon's lookup is mirrored: it must fail.
-    let plain = worst(
-        |d, r| babylon_sample(&contract, size, d, r),
-        |d, r| contract_at(&contract, RoughnessMapping::Babylon, d, r),
+
+    // Per texel (no filtering): the 8-bit RGBD step. The brightest channel's stored
+    // byte g (of 255) moves by at most half a step, and the radiance is g^2.2 / D
+    // raised to 2.2 again: a relative error of 2.2 * 2.2 * 0.5 / g. D = 1 below 1, so
+    // the probe's dimmest texels (~0.2, y = 0.2^(1/2.2) = 0.48, g = 0.72 x 255) are
+    // the worst: 4.84 * 0.5 / 183 = 1.3 %, plus f16's 2.2 * 2^-11 = 0.1 %.
+    let texel = contract
+        .iter()
+        .zip(&stored)
+        .flat_map(|(c, s)| c.iter().zip(s))
+        .map(|(c, s)| {
+            let m = c[0].max(c[1]).max(c[2]).max(1e-3);
+            (0..3)
+                .map(|k| (babylon_linear(s[k]) - c[k]).abs() / m)
+                .fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max);
+    let dimmest = contract
+        .iter()
+        .flatten()
+        .map(|c| c[0].max(c[1]).max(c[2]))
+        .fold(f64::INFINITY, f64::min)
+        .min(1.0);
+    let g = (dimmest.powf(1.0 / 2.2).powf(1.0 / 2.2) * 255.0).floor();
+    let step = 2.2 * 2.2 * 0.5 / g + 2.2 * 2f64.powi(-11);
+    eprintln!("babylon: per-texel RGBD error {texel:.4} (bound {step:.4}, dimmest {dimmest:.3})");
+    assert!(texel < step, "RGBD per texel: {texel} >= {step}");
+
+    // Filtering before the power: Babylon mixes the stored c^(1/2.2) (bilinear within
+    // a level, linear between two) and then raises to 2.2, as for any gamma-space
+    // environment. Against the same texels mixed as linear radiance that is the
+    // power-mean gap, (sum w y)^2.2 <= sum w y^2.2: never brighter, zero where the
+    // mixed texels are equal, largest across this probe's sharp blobs.
+    let linear = map_texels(&stored, |s| s.map(babylon_linear));
+    let linear_at = |d, r| contract_at(&linear, RoughnessMapping::Babylon, d, r);
+    let filtering = worst(stored_at, linear_at);
+    let (mut brighter, mut mean) = (f64::NEG_INFINITY, 0.0);
+    for (d, r) in cases() {
+        let (e, c) = (stored_at(d, r), linear_at(d, r));
+        let m = c[0].max(c[1]).max(c[2]).max(1e-3);
+        for k in 0..3 {
+            brighter = brighter.max((e[k] - c[k]) / m);
+            mean += (c[k] - e[k]).abs() / m / (3.0 * cases().count() as f64);
+        }
+    }
+    let err = worst(|d, r| babylon_radiance(&levels, size, d, r), at_contract);
+    eprintln!(
+        "babylon: filtering gap worst {filtering:.4}, mean {mean:.5}, brightest {brighter:.1e}; \
+         total against the contract {err:.4}"
     );
+    assert!(
+        brighter < 1e-12,
+        "filtering the stored values brightens: {brighter}"
+    );
+    assert!(
+        err <= step + filtering + 1e-9,
+        "Babylon lookup against the contract: {err} > {step} + {filtering}"
+    );
+
+    // Without the pre-compensation (the texels' plain RGBD), Babylon's second
+    // linearisation darkens and brightens by x^1.2: it must fail.
+    let plain_rgbd = map_texels(&contract, |t| {
+        babylon_rgbd(iblbake::io::png::rgbd_encode(t.map(|v| v as f32)).0)
+    });
+    let twice = worst(
+        |d, r| babylon_radiance(&plain_rgbd, size, d, r),
+        at_contract,
+    );
+    assert!(twice > 0.2, "an uncompensated cube passes Babylon: {twice}");
+    // The contract's own (stored) cube through Babylon's lookup is mirrored: it must fail.
+    let plain = worst(|d, r| babylon_radiance(&stored, size, d, r), at_contract);
     assert!(
         plain > 0.2,
         "an unmirrored cube passes Babylon's lookup: {plain}"
     );
+    eprintln!("babylon: uncompensated {twice:.3}, unmirrored {plain:.3}");
 
     // Diffuse: the default path (`DEFAULT_USE_SPHERICAL_HARMONICS = true`) evaluates
     // `computeEnvironmentIrradiance(n) = vSphericalL00 + vSphericalL1_1 * n.y + ...`

@@ -246,6 +246,47 @@ pub fn babylon_sh(sh: &[[f64; 3]; 9]) -> [[f64; 3]; 9] {
     })
 }
 
+/// The power Babylon linearises the babylon target's radiance cube with, twice:
+/// `toLinearSpace(c) = pow(c, LinearEncodePowerApprox = 2.2)` (`@babylonjs/core`
+/// 9.37.1 `Shaders/ShadersInclude/helperFunctions.js` lines 52-59, the branch without
+/// `USE_EXACT_SRGB_CONVERSIONS`; a default `Engine` has `useExactSrgbConversions =
+/// options.useExactSrgbConversions ?? false`, `Engines/abstractEngine.pure.js` line
+/// 1236, and turns it into that global define for every shader, lines 164-168).
+///
+/// Once inside `fromRGBD` (line 105: `toLinearSpace(rgbd.rgb) / rgbd.a`), which the
+/// RGBD PNG's own encoding ([`crate::io::png::rgbd_encode`]) undoes; once more in the
+/// PBR shader, since the loader's cube stays in "gamma space":
+/// `EXT_lights_image_based.pure.js` (`@babylonjs/loaders` 9.33.1) line 82 makes it a
+/// `RawCubeTexture`, whose `super("", scene)` (`rawCubeTexture.js` line 22) returns
+/// from `CubeTexture`'s constructor before `updateURL` (`cubeTexture.pure.js` line
+/// 178), the only place that sets `gammaSpace = false` (lines 216, 223, for `.env`
+/// and prefiltered files); so `BaseTexture`'s `_gammaSpace = true` (line 467) holds,
+/// `PrepareDefinesForIBL` sets `GAMMAREFLECTION = reflectionTexture.gammaSpace`
+/// (`materialHelper.functions.js` line 756) and `pbrBlockReflection.js` lines 117-122
+/// run `fromRGBD` (only where the faces were not expanded, `RGBDREFLECTION`) and then
+/// `environmentRadiance.rgb = toLinearSpace(environmentRadiance.rgb)` on the filtered
+/// lookup. Where half-float render targets exist (`environmentTextureTools.pure.js`
+/// lines 472-475; WebGL2 has them) the faces are decoded once by the `rgbdDecode`
+/// post-process into an RGBA16F cube (lines 483-502, `_isRGBD = false`), which leaves
+/// `gammaSpace` alone. The diffuse part is not touched: the loader's spherical
+/// polynomial (line 105, `updateRGBDAsync(.., sphericalPolynomial, ..)`) selects
+/// `USESPHERICALFROMREFLECTIONMAP` (`materialHelper.functions.js` line 834) and
+/// `computeEnvironmentIrradiance` (`pbrBlockReflection.js` line 252); the
+/// `GAMMAREFLECTION` of irradiance (line 268) is only on the `USEIRRADIANCEMAP` path.
+pub const BABYLON_GAMMA: f64 = 2.2;
+
+/// What the babylon target stores for the contract's linear radiance `c`, per channel:
+/// c^(1/2.2), so that Babylon's second `toLinearSpace` ([`BABYLON_GAMMA`]) gives `c`
+/// back and an application needs no `gammaSpace = false`. Babylon filters the stored
+/// values before that power, as for any gamma-space environment: a bilinear or
+/// trilinear mix of c^(1/2.2) raised to 2.2 is at most the mix of c (power means),
+/// darker where neighbouring texels differ (measured in `tests/targets.rs`,
+/// docs/conventions.md "Targets"). Negative values (none in a bake) store 0.
+#[must_use]
+pub fn babylon_radiance(c: [f32; 3]) -> [f32; 3] {
+    c.map(|v| f64::from(v.max(0.0)).powf(1.0 / BABYLON_GAMMA) as f32)
+}
+
 /// Filament's `iblSH` (the KTX1 `sh` value, cmgen's `--sh-shader` form) from the
 /// contract's `sh`.
 ///

@@ -14,17 +14,18 @@
 //! face's row 0 is the image's last row: the PNG holds each face upside down.
 //!
 //! The loader never sets the cube's `gammaSpace`, so it keeps `BaseTexture`'s default
-//! `true` and `PBRMaterial` linearises the already linear decoded radiance a second
-//! time (`GAMMAREFLECTION`, `pbrBlockReflection`): an application loading `ibl.gltf`
-//! sets `scene.environmentTexture.gammaSpace = false` after the load, as
-//! `tests/browser/pages/babylon.html` does (docs/preview.md).
+//! `true` and `PBRMaterial` applies `toLinearSpace` (x^2.2 with a default engine) to
+//! the decoded radiance (`GAMMAREFLECTION`, [`crate::plan::target::BABYLON_GAMMA`]
+//! with the source lines): the faces hold each texel's radiance pre-compensated,
+//! [`crate::plan::target::babylon_radiance`] = c^(1/2.2), before the RGBD encoding, so that `ibl.gltf`
+//! renders as loaded, with no application code.
 
 use crate::bake::compute::BakeProducts;
 use crate::bake::target::engine_chain;
 use crate::bake::write::{write_file, WrittenFile};
 use crate::math::direction::CubeFace;
 use crate::plan::settings::BakeSettings;
-use crate::plan::target::{babylon_sh, Target};
+use crate::plan::target::{babylon_radiance, babylon_sh, Target, BABYLON_GAMMA};
 use crate::texture::Cubemap;
 use crate::{Error, Result};
 use std::path::Path;
@@ -44,13 +45,13 @@ pub fn face_file(m: usize, face: CubeFace) -> String {
     )
 }
 
-/// The rows of `face` of `cube` in the order Babylon wants them in the PNG: last row
-/// first (see the module comment).
+/// The texels of `face` of `cube` as the PNG stores them before RGBD: last row first
+/// (see the module comment), each pre-compensated for Babylon's second linearisation.
 fn png_rows(cube: &Cubemap, face: CubeFace) -> impl Iterator<Item = [f32; 3]> + '_ {
     let n = cube.size;
     (0..n)
         .rev()
-        .flat_map(move |j| (0..n).map(move |i| cube.get(face, i, j)))
+        .flat_map(move |j| (0..n).map(move |i| babylon_radiance(cube.get(face, i, j))))
 }
 
 /// Writes the Babylon.js files into `dir`.
@@ -111,7 +112,7 @@ pub fn write(
                 "settings": settings.describe(),
                 "roughnessMapping": plan.mapping.formula(),
                 "roughnessPerMip": plan.levels.iter().map(|l| l.perceptual_roughness).collect::<Vec<_>>(),
-                "faces": "mirrored in x for Babylon's left-handed world (value at d is the contract's at (-x, y, z)); each PNG holds its face last row first; RGBD: rgb = pow(png / 255, 2.2) / (a / 255)",
+                "faces": "mirrored in x for Babylon's left-handed world (value at d is the contract's at (-x, y, z)); each PNG holds its face last row first; RGBD of the radiance^(1/2.2), for the loader's cube stays gammaSpace = true: radiance = pow(pow(png / 255, 2.2) / (a / 255), 2.2)",
                 "irradianceCoefficients": "Babylon's basis at (-x, y, z): pi x the contract's SH9 with signs + - + + - - + + +",
             }
         }
@@ -121,8 +122,9 @@ pub fn write(
     let mut warnings = Vec::new();
     if clamped > 0 {
         warnings.push(format!(
-            "babylon: {clamped} specular texels exceed RGBD's range ({}) and were clamped",
-            crate::io::png::RGBD_MAX
+            "babylon: {clamped} specular texels exceed RGBD's range ({:.0}: 255 once \
+             pre-compensated, 255^2.2) and were clamped",
+            f64::from(crate::io::png::RGBD_MAX).powf(BABYLON_GAMMA)
         ));
     }
     Ok((files, warnings))
