@@ -163,11 +163,13 @@ type Decode = fn(&mut [u8]);
 
 fn as_written(_: &mut [u8]) {}
 
-/// X3DOM writes `pow(c, 1/2.2)` (its `gammaCorrectionDefault="linear"`), not the
-/// sRGB OETF: each level v is re-encoded as tone_map((v / 255)^2.2), at most one
-/// level of rounding (its curve is steeper than sRGB's below 0.2, so no dark level
-/// is lost).
-fn x3dom_gamma(rgb: &mut [u8]) {
+/// X3DOM (its `gammaCorrectionDefault="linear"`) and a default Babylon.js engine
+/// (`useExactSrgbConversions = false`: image processing's `toGammaSpace` is
+/// `pow(color, GammaEncodePowerApprox = 1/2.2)`, `helperFunctions`) write `pow(c,
+/// 1/2.2)`, not the sRGB OETF: each level v is re-encoded as tone_map((v / 255)^2.2),
+/// at most one level of rounding (its curve is steeper than sRGB's below 0.2, so no
+/// dark level is lost).
+fn gamma_2_2(rgb: &mut [u8]) {
     let table: Vec<u8> = (0..=255u8)
         .map(|v| iblbake::preview::scene::tone_map((f64::from(v) / 255.0).powf(2.2), 1.0))
         .collect();
@@ -255,10 +257,13 @@ fn three_renders_the_three_target_like_the_preview_and_a_mirrored_bake_fails() {
     prove("three", "three", three_bounds);
 }
 
-/// Babylon.js 9.37.1, with the page's three settings (docs/preview.md: the loader's
-/// cube marked linear, no radiance-irradiance mix, no energy conservation): the split
-/// sum on every sphere. Measured 2026-12-15: diffuse 1.44 / 3, dielectrics 3.37 / 5,
-/// metals 5.58 / 14 (worst mean / p95).
+/// Babylon.js 9.37.1 with a default engine, `ibl.gltf` as loaded (its cube
+/// pre-compensated for the loader's `gammaSpace = true`) and the page's two material
+/// settings (docs/preview.md: no radiance-irradiance mix, no energy conservation): the
+/// split sum on every sphere. Measured 2026-12-15 (worst mean / p95): diffuse 1.50 /
+/// 3, dielectrics 3.64 / 6, metals 6.28 / 16 (the earlier page, which set
+/// `gammaSpace = false` by hand on an exact-sRGB engine: 1.44 / 3, 3.37 / 5, 5.58 /
+/// 14); the x-mirrored bake fails all 14 spheres, the closest by a mean of 48.
 fn babylon_bounds(s: &Sphere) -> Option<(f64, u8)> {
     if s.specular_factor == 0.0 {
         Some((2.0, 4))
@@ -271,7 +276,7 @@ fn babylon_bounds(s: &Sphere) -> Option<(f64, u8)> {
 
 #[test]
 fn babylon_renders_the_babylon_gltf_like_the_preview_and_a_mirrored_bake_fails() {
-    prove("babylon", "babylon", babylon_bounds);
+    prove_decoded("babylon", "babylon", babylon_bounds, gamma_2_2);
 }
 
 /// X3DOM 1.8.3 (docs/preview.md): its `PhysicalMaterial` is the split sum with F0 =
@@ -294,5 +299,5 @@ fn x3dom_bounds(s: &Sphere) -> Option<(f64, u8)> {
 
 #[test]
 fn x3dom_renders_the_x3dom_target_like_the_preview_where_bounded_and_a_mirrored_bake_fails() {
-    prove_decoded("x3dom", "x3dom", x3dom_bounds, x3dom_gamma);
+    prove_decoded("x3dom", "x3dom", x3dom_bounds, gamma_2_2);
 }
