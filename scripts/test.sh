@@ -23,7 +23,8 @@ if ! python3 -c 'import OpenImageIO, numpy' 2>/dev/null; then
   python3 -m pip install -q openimageio numpy
 fi
 bash scripts/build-ktx2check.sh
-# The engines (three.js, Babylon.js, X3DOM) and playwright-core, exactly as locked.
+# The engines (three.js, Babylon.js, X3DOM, Filament's web build) and playwright-core,
+# exactly as locked.
 if ! (cd tests/browser && npm ls --silent >/dev/null 2>&1); then
   echo "test.sh: npm ci in tests/browser" >&2
   (cd tests/browser && npm ci --no-audit --no-fund --silent)

@@ -1,6 +1,7 @@
 //! Proof by rendering in real engines (docs/preview.md): headless Chromium (Debian's,
-//! WebGL2 on SwiftShader) renders the preview scene with three.js, Babylon.js and
-//! X3DOM from their targets' files as written, and each screenshot must match `iblbake preview` of the
+//! WebGL2 on SwiftShader) renders the preview scene with three.js, Babylon.js, X3DOM
+//! and Filament's web build from their targets' files as written, and each screenshot
+//! must match `iblbake preview` of the
 //! same bake within per-sphere tolerances set by the engine's known shading
 //! differences; the same bake of an x-mirrored probe must fail them.
 //!
@@ -119,13 +120,18 @@ fn three_bounds(s: &Sphere) -> Option<(f64, u8)> {
 }
 
 /// Which checked spheres break their bounds, and a table of every group.
-fn judge(scene: &Scene, c: &Comparison, bounds: Bounds) -> (Vec<String>, String) {
+fn judge(
+    scene: &Scene,
+    c: &Comparison,
+    bounds: Bounds,
+    background: (f64, u8),
+) -> (Vec<String>, String) {
     let mut broken = Vec::new();
     let mut table = String::from("group                 pixels   mean   p95   max  bound\n");
     for (k, &(n, mean, p95, max)) in c.stats.groups.iter().enumerate() {
         let (name, bound) = match scene.spheres.get(k) {
             Some(s) => (format!("{} r={}", s.kind, s.roughness), bounds(s)),
-            None => ("background".to_string(), Some((0.0, 0))),
+            None => ("background".to_string(), Some(background)),
         };
         let verdict = match bound {
             Some((bm, bp)) if mean > bm || p95 > bp => {
@@ -186,6 +192,12 @@ fn prove(engine: &str, target: &str, bounds: Bounds) {
 }
 
 fn prove_decoded(engine: &str, target: &str, bounds: Bounds, decode: Decode) {
+    prove_with(engine, target, bounds, decode, (0.0, 0));
+}
+
+/// [`prove_decoded`] with the background's bound (the clear colour, exactly the
+/// preview's unless the engine dithers its output).
+fn prove_with(engine: &str, target: &str, bounds: Bounds, decode: Decode, background: (f64, u8)) {
     let Some(chromium) = tools() else { return };
     let dir = test_dir(&format!("browser-{engine}"));
     bake(
@@ -224,7 +236,7 @@ fn prove_decoded(engine: &str, target: &str, bounds: Bounds, decode: Decode) {
         let mut got = png(&shot);
         decode(&mut got);
         let c = compare(&scene, &got, &want, levels);
-        let (broken, table) = judge(&scene, &c, bounds);
+        let (broken, table) = judge(&scene, &c, bounds, background);
         eprintln!("{case}: {info}\n{table}");
         let diff = dir.join(format!("{case}-diff.png"));
         write_png(&diff, &scene, &c.picture);
@@ -300,4 +312,43 @@ fn x3dom_bounds(s: &Sphere) -> Option<(f64, u8)> {
 #[test]
 fn x3dom_renders_the_x3dom_target_like_the_preview_where_bounded_and_a_mirrored_bake_fails() {
     prove_decoded("x3dom", "x3dom", x3dom_bounds, gamma_2_2);
+}
+
+/// Filament 1.53.4's web build (npm `filament`; docs/preview.md): gltfio's
+/// ubershader `lit` material on the spheres, `createIblFromKtx1` on the target's
+/// `filament_ibl.ktx` (its cube and its `sh`), linear tone mapping with the sRGB OETF.
+/// Its JS bindings have no `View::setDithering`, so the default temporal dithering
+/// stays on: at most 1 level (the black background's max), hence background 0.5 / 1
+/// and one more level of p95 than three's on the diffuse spheres. Dielectrics as
+/// three's (`Fd = diffuseColor * diffuseIrradiance * (1 - E)`, `light_indirect.fs`,
+/// and its own DFG table). Reported, not bounded: metals at r = 0, where the web
+/// build's materials (`TARGET_MOBILE`) clamp the perceptual roughness to
+/// `MIN_PERCEPTUAL_ROUGHNESS = 0.089` (`shaders/src/common_material.fs`), i.e. lod
+/// 0.51 of this 4-level chain instead of 0; and the rough metals, for Filament's
+/// multi-scattering compensation `1 + f0 (1 / dfg.y - 1)`, as three's. Measured
+/// 2026-12-15 (worst mean / p95): diffuse 1.43 / 5, dielectrics 4.72 / 10, metals r =
+/// 0.2 3.77 / 10; reported: metals r = 0 9.72 / 37 (the same sphere at r = 0.089
+/// renders within 0.11 mean, 2 max, of it), rough metals up to 93.4 / 114; the
+/// x-mirrored bake fails all 10 bounded spheres (the closest by a mean of 56.5).
+fn filament_bounds(s: &Sphere) -> Option<(f64, u8)> {
+    if s.specular_factor == 0.0 {
+        Some((2.0, 5))
+    } else if s.metallic == 0.0 {
+        Some((6.0, 12))
+    } else if s.roughness > 0.0 && s.roughness <= 0.2 {
+        Some((8.0, 24))
+    } else {
+        None
+    }
+}
+
+#[test]
+fn filament_renders_the_filament_target_like_the_preview_and_a_mirrored_bake_fails() {
+    prove_with(
+        "filament",
+        "filament",
+        filament_bounds,
+        as_written,
+        (0.5, 1),
+    );
 }

@@ -3,7 +3,7 @@
 //
 //   node render.mjs ENGINE BAKE_DIR SCENE_JSON OUT_PNG
 //
-// ENGINE: three | babylon | x3dom. BAKE_DIR: the engine target's folder, used as
+// ENGINE: three | babylon | x3dom | filament. BAKE_DIR: the engine target's folder, used as
 // written. Chromium is Debian's (/usr/bin/chromium, or $CHROMIUM); nothing is downloaded.
 import { chromium } from 'playwright-core';
 import fs from 'node:fs';
@@ -14,8 +14,8 @@ import { serve } from './serve.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const [engine, bakeDir, sceneJson, out] = process.argv.slice(2);
-if (!out || !['three', 'babylon', 'x3dom'].includes(engine)) {
-  console.error('usage: node render.mjs three|babylon|x3dom BAKE_DIR SCENE_JSON OUT_PNG');
+if (!out || !['three', 'babylon', 'x3dom', 'filament'].includes(engine)) {
+  console.error('usage: node render.mjs three|babylon|x3dom|filament BAKE_DIR SCENE_JSON OUT_PNG');
   process.exit(2);
 }
 const scene = JSON.parse(fs.readFileSync(sceneJson, 'utf8'));
