@@ -315,24 +315,24 @@ fn x3dom_renders_the_x3dom_target_like_the_preview_where_bounded_and_a_mirrored_
 }
 
 /// Filament 1.53.4's web build (npm `filament`; docs/preview.md): gltfio's
-/// ubershader `lit` material on the spheres, `createIblFromKtx1` on the target's
-/// `filament_ibl.ktx` (its cube and its `sh`), linear tone mapping with the sRGB OETF.
-/// Its JS bindings have no `View::setDithering`, so the default temporal dithering
-/// stays on: at most 1 level (the black background's max), hence background 0.5 / 1
-/// and one more level of p95 than three's on the diffuse spheres. Dielectrics as
+/// ubershader `lit` material on the spheres, the light from the target's
+/// `filament_ibl.ktx` (its cube through ktxreader, its `sh` key as Filament parses it,
+/// `irradianceSh(3, ..)`), linear tone mapping with the sRGB OETF. Its JS bindings
+/// have no `View::setDithering`, so the default temporal dithering stays on: at most
+/// 1 level (the black background's max), hence background 0.5 / 1. Dielectrics as
 /// three's (`Fd = diffuseColor * diffuseIrradiance * (1 - E)`, `light_indirect.fs`,
 /// and its own DFG table). Reported, not bounded: metals at r = 0, where the web
 /// build's materials (`TARGET_MOBILE`) clamp the perceptual roughness to
 /// `MIN_PERCEPTUAL_ROUGHNESS = 0.089` (`shaders/src/common_material.fs`), i.e. lod
 /// 0.51 of this 4-level chain instead of 0; and the rough metals, for Filament's
 /// multi-scattering compensation `1 + f0 (1 / dfg.y - 1)`, as three's. Measured
-/// 2026-12-15 (worst mean / p95): diffuse 1.43 / 5, dielectrics 4.72 / 10, metals r =
+/// 2026-12-15 (worst mean / p95): diffuse 1.79 / 4, dielectrics 4.76 / 10, metals r =
 /// 0.2 3.77 / 10; reported: metals r = 0 9.72 / 37 (the same sphere at r = 0.089
 /// renders within 0.11 mean, 2 max, of it), rough metals up to 93.4 / 114; the
 /// x-mirrored bake fails all 10 bounded spheres (the closest by a mean of 56.5).
 fn filament_bounds(s: &Sphere) -> Option<(f64, u8)> {
     if s.specular_factor == 0.0 {
-        Some((2.0, 5))
+        Some((2.0, 4))
     } else if s.metallic == 0.0 {
         Some((6.0, 12))
     } else if s.roughness > 0.0 && s.roughness <= 0.2 {
