@@ -101,6 +101,47 @@ pub const CHARLIE_CUBE: &str = "charlie.ktx2";
 /// File name of the Charlie LUT (the Sample Viewer's `lut_charlie.png` layout).
 pub const CHARLIE_LUT: &str = "brdf_charlie.png";
 
+/// The KTX2 metadata of a Charlie chain (the contract's `charlie.ktx2` and the targets'
+/// copies of it): the chain's mapping as sheen roughness, the definition, the exact
+/// levels of a scene-aware bake.
+#[must_use]
+pub(crate) fn charlie_metadata(
+    settings: &BakeSettings,
+    backend: &str,
+    source_hash: &str,
+) -> BTreeMap<String, String> {
+    let plan = &settings.plan;
+    let mut meta = cube_metadata("charlie", settings, backend, source_hash);
+    meta.insert(
+        "iblbake.roughness.mapping".into(),
+        format!(
+            "{} ({}; sheen roughness, Charlie NDF)",
+            plan.mapping.name(),
+            plan.mapping.formula()
+        ),
+    );
+    meta.insert("iblbake.roughness.per_mip".into(), plan.roughness_list());
+    meta.insert(
+        "iblbake.charlie".into(),
+        "C(R, r) = Integral L D_charlie(h) max(R.l, 0) dl / Integral D_charlie(h) max(R.l, 0) dl; level 0 the limit r -> 0+ (the mean over the great circle perpendicular to R); docs/conventions.md".into(),
+    );
+    if let Some(levels) = &settings.charlie_exact_levels {
+        let l: Vec<String> = levels.iter().map(ToString::to_string).collect();
+        meta.insert("iblbake.exactLevels".into(), l.join(","));
+    }
+    meta
+}
+
+/// The Charlie LUT's texels as the Sample Viewer's `lut_charlie.png` holds them:
+/// (0, 0, min(1, E)).
+#[must_use]
+pub(crate) fn charlie_lut_rgb(lut: &crate::texture::BrdfLut) -> Vec<[f32; 3]> {
+    lut.texels
+        .iter()
+        .map(|t| [0.0, 0.0, t[0].clamp(0.0, 1.0)])
+        .collect()
+}
+
 /// The Charlie LUT in the Sample Viewer's layout: R = G = 0, B = min(1, E) (its 8-bit
 /// UNORM LUT saturates there too; contract, "Charlie LUT"), with the saturated count in
 /// the metadata.
@@ -117,11 +158,7 @@ fn write_charlie_lut(
         "R: 0; G: 0; B: min(1, sheen albedo E = Integral D_charlie V_ashikhmin (n.l) dl) (the glTF Sample Viewer's lut_charlie.png layout, read as .b)".into(),
     );
     meta.insert("iblbake.lut.saturated".into(), saturated.to_string());
-    let texels: Vec<[f32; 3]> = lut
-        .texels
-        .iter()
-        .map(|t| [0.0, 0.0, t[0].clamp(0.0, 1.0)])
-        .collect();
+    let texels = charlie_lut_rgb(lut);
     let text: Vec<(String, String)> = meta.into_iter().collect();
     let bytes = crate::io::png::encode_rgb16(lut.width, lut.height, &texels, &text)?;
     write_file(dir, CHARLIE_LUT, &bytes)
@@ -160,30 +197,12 @@ pub fn write_bake(
         )?);
     }
     if !products.charlie.is_empty() {
-        let mut meta = cube_metadata("charlie", settings, backend, source_hash);
-        meta.insert(
-            "iblbake.roughness.mapping".into(),
-            format!(
-                "{} ({}; sheen roughness, Charlie NDF)",
-                plan.mapping.name(),
-                plan.mapping.formula()
-            ),
-        );
-        meta.insert("iblbake.roughness.per_mip".into(), plan.roughness_list());
-        meta.insert(
-            "iblbake.charlie".into(),
-            "C(R, r) = Integral L D_charlie(h) max(R.l, 0) dl / Integral D_charlie(h) max(R.l, 0) dl; level 0 the limit r -> 0+ (the mean over the great circle perpendicular to R); docs/conventions.md".into(),
-        );
-        if let Some(levels) = &settings.charlie_exact_levels {
-            let l: Vec<String> = levels.iter().map(ToString::to_string).collect();
-            meta.insert("iblbake.exactLevels".into(), l.join(","));
-        }
         files.push(write_cube(
             dir,
             CHARLIE_CUBE,
             &products.charlie,
             settings.format,
-            meta,
+            charlie_metadata(settings, backend, source_hash),
             &mut warnings,
         )?);
     }

@@ -92,12 +92,22 @@ pub fn encode_rgb8(width: u32, height: u32, rgb: &[u8]) -> Result<Vec<u8>> {
 /// # Errors
 /// [`Error::Encode`] if a value lies outside [0, 1] or the encoder fails.
 pub fn encode_rg8(width: u32, height: u32, texels: &[[f32; 2]]) -> Result<Vec<u8>> {
+    let rgb: Vec<[f32; 3]> = texels.iter().map(|t| [t[0], t[1], 0.0]).collect();
+    encode_lut_rgb8(width, height, &rgb)
+}
+
+/// Encodes a LUT's RGB texels (values in [0, 1], row 0 first) as 8-bit RGB PNG, each
+/// channel round(v * 255), no colour-space chunk (linear data).
+///
+/// # Errors
+/// [`Error::Encode`] if a value lies outside [0, 1] or the encoder fails.
+pub fn encode_lut_rgb8(width: u32, height: u32, texels: &[[f32; 3]]) -> Result<Vec<u8>> {
     if let Some(v) = texels.iter().flatten().find(|v| !(0.0..=1.0).contains(*v)) {
         return Err(Error::encode("PNG", format!("value {v} is outside [0, 1]")));
     }
     let data: Vec<u8> = texels
         .iter()
-        .flat_map(|t| [t[0], t[1], 0.0].map(|v| (f64::from(v) * 255.0).round() as u8))
+        .flat_map(|t| t.map(|v| (f64::from(v) * 255.0).round() as u8))
         .collect();
     let mut out = Vec::new();
     {

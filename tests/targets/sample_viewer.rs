@@ -149,3 +149,71 @@ fn sample_viewer_samples_the_contract() {
     let e = lut_err(&(*w, *h, flipped));
     assert!(e > 0.05, "a row-flipped LUT passes: {e}");
 }
+
+/// Channel `c` of an RGB(A) PNG of 8 or 16 bits, as WebGL uploads it (row 0 = the
+/// first PNG row, / (2^bits - 1)): (width, height, values).
+fn png_channel(path: &Path, c: usize) -> (usize, usize, Vec<f64>) {
+    let dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = dec.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    let ch = info.color_type.samples();
+    let (w, h) = (info.width as usize, info.height as usize);
+    let v: Vec<f64> = (0..w * h)
+        .map(|k| match info.bit_depth {
+            png::BitDepth::Eight => f64::from(buf[k * ch + c]) / 255.0,
+            png::BitDepth::Sixteen => {
+                let i = 2 * (k * ch + c);
+                f64::from(u16::from_be_bytes([buf[i], buf[i + 1]])) / 65535.0
+            }
+            d => panic!("{d:?}"),
+        })
+        .collect();
+    (w, h, v)
+}
+
+#[test]
+fn sample_viewer_sheen_cube_and_lut_are_the_contracts() {
+    // `getIBLRadianceCharlie` (ibl.glsl 79f90e2): `lod = sheenRoughness *
+    // float(u_MipCount - 1)`, `textureLod(u_CharlieEnvSampler, u_EnvRotation *
+    // reflection, lod)`, and `texture(u_CharlieLUT, vec2(NdotV, sheenRoughness)).b`.
+    let dir = bakes();
+    let outs = ["--outputs", "specular,irradiance,sh,lut,manifest,charlie"];
+    let sv = dir.join("sample-viewer-sheen");
+    let mut args = vec!["--target", "sample-viewer"];
+    args.extend_from_slice(&outs);
+    bake(&dir.join("probe.exr"), &sv, &args);
+    let contract_dir = dir.join("linear-sheen");
+    bake(&dir.join("probe.exr"), &contract_dir, &outs);
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(sv.join("sample-viewer.json")).unwrap()).unwrap();
+    assert_eq!(manifest["charlie"]["file"], "sheen.ktx2");
+    let mip_count = manifest["mipCount"].as_u64().unwrap() as usize;
+    let sheen = ktx_levels(&sv.join("sheen.ktx2"));
+    assert_eq!(sheen.len(), mip_count, "the sheen chain shares u_MipCount");
+    let contract = ktx_levels(&contract_dir.join("charlie.ktx2"));
+    let err = worst(
+        |d, r| viewer_sample(&sheen, mip_count, d, r),
+        |d, r| contract_at(&contract, RoughnessMapping::Linear, d, r),
+    );
+    assert!(
+        err < 1e-9,
+        "viewer sheen lookup against the contract: {err}"
+    );
+    let plain = worst(
+        |d, r| viewer_sample(&contract, mip_count, d, r),
+        |d, r| contract_at(&contract, RoughnessMapping::Linear, d, r),
+    );
+    assert!(plain > 0.05, "an unturned sheen cube passes: {plain}");
+    // The LUT's B, 8-bit, against the contract's 16-bit brdf_charlie.png.
+    let (w, h, got) = png_channel(&sv.join("lut_charlie.png"), 2);
+    let (w2, h2, want) = png_channel(&contract_dir.join("brdf_charlie.png"), 2);
+    assert_eq!((w, h), (w2, h2));
+    let e = got
+        .iter()
+        .zip(&want)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(e <= 0.5 / 255.0 + 1.0 / 65535.0, "viewer Charlie LUT: {e}");
+    assert!(want.iter().any(|&v| v > 0.1), "the LUT is not empty");
+}

@@ -42,7 +42,10 @@
 //! these files into an `environment` itself, as `sample-viewer.json` says.
 
 use crate::bake::compute::BakeProducts;
-use crate::bake::write::{chain_metadata, cube_metadata, write_cube, write_file, WrittenFile};
+use crate::bake::write::{
+    chain_metadata, charlie_lut_rgb, charlie_metadata, cube_metadata, write_cube, write_file,
+    WrittenFile,
+};
 use crate::math::direction::{cube_texel_direction, direction_to_cube_texel, CubeFace};
 use crate::plan::lut::LutPlan;
 use crate::plan::settings::BakeSettings;
@@ -141,10 +144,34 @@ pub fn write(
     let lut = ggx_lut(products, settings)?;
     let png = crate::io::png::encode_rg8(lut.width, lut.height, &lut.texels)?;
     files.push(write_file(dir, "lut_ggx.png", &png)?);
-    // TODO(charlie branch): when the contract products carry the Charlie (sheen) cube,
-    // write it turned like the others as `sheen.ktx2` (the viewer's
-    // `u_CharlieEnvSampler`, same lod and rotation) and list it below. Not written
-    // today: the viewer then has no sheen IBL from these files.
+    // Sheen: `getIBLRadianceCharlie` samples `u_CharlieEnvSampler` at the same
+    // `u_EnvRotation * reflection` and `lod = sheenRoughness * float(u_MipCount - 1)`
+    // as the GGX cube (`ibl.glsl` 79f90e2, `getSheenSample`), and reads the LUT's `.b`
+    // at (NdotV, sheenRoughness): the contract's Charlie chain turned like the others,
+    // its LUT as 8-bit RGB like `lut_ggx.png` (R = G = 0, B = min(1, E)).
+    let charlie = if products.charlie.is_empty() {
+        serde_json::Value::Null
+    } else {
+        let mut meta = charlie_metadata(settings, backend, source_hash);
+        meta.insert("iblbake.target".into(), note.into());
+        let sheen: Vec<Cubemap> = products.charlie.iter().map(turned).collect();
+        files.push(write_cube(
+            dir,
+            "sheen.ktx2",
+            &sheen,
+            format,
+            meta,
+            &mut warnings,
+        )?);
+        let mut lut_file = serde_json::Value::Null;
+        if let Some(lut) = &products.charlie_lut {
+            let png =
+                crate::io::png::encode_lut_rgb8(lut.width, lut.height, &charlie_lut_rgb(lut))?;
+            files.push(write_file(dir, "lut_charlie.png", &png)?);
+            lut_file = serde_json::json!({"file": "lut_charlie.png", "uniform": "u_CharlieLUT", "channels": "B = min(1, sheen albedo E), 8-bit linear; R = G = 0", "rows": "first row sheen roughness 0; x = NdotV"});
+        }
+        serde_json::json!({"file": "sheen.ktx2", "samplesEnvironmentsPath": "<env>/charlie/sheen.ktx2", "uniform": "u_CharlieEnvSampler", "lut": lut_file})
+    };
     let manifest = serde_json::json!({
         "generator": crate::PRODUCER,
         "renderer": "KhronosGroup/glTF-Sample-Renderer (ibl.glsl 79f90e2, renderer.js aa1ab25, ibl_sampler.js 940ae60)",
@@ -153,7 +180,7 @@ pub fn write(
         "ggx": {"file": "specular.ktx2", "samplesEnvironmentsPath": "<env>/ggx/specular.ktx2", "uniform": "u_GGXEnvSampler"},
         "lambertian": {"file": "diffuse.ktx2", "samplesEnvironmentsPath": "<env>/lambertian/diffuse.ktx2", "uniform": "u_LambertianEnvSampler"},
         "ggxLut": {"file": "lut_ggx.png", "uniform": "u_GGXLUT", "variant": "smith-correlated", "channels": "R = A (scale), G = B (bias), 8-bit linear", "rows": "first row roughness 0; x = NdotV"},
-        "charlie": null,
+        "charlie": charlie,
         "note": "Load each cube as a KTX2 gltfImage + gltfTexture (GL.TEXTURE_CUBE_MAP) for environment.specularEnvMap and environment.diffuseEnvMap, as the commented-out block in resource_loader.js (_loadEnvironmentFromPanorama) does, the LUT as a linear PNG texture for environment.lut, and set environment.mipCount = mipCount (not ktx.js's levels = log2(width)). Made for the viewer's default environmentRotation (90 degrees); at another rotation the environment turns with it.",
     });
     let mut text = serde_json::to_string_pretty(&manifest)
