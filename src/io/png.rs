@@ -42,22 +42,43 @@ pub fn encode_rgb16(
             data.extend_from_slice(&q.to_be_bytes());
         }
     }
+    write_png(
+        width,
+        height,
+        png::ColorType::Rgb,
+        png::BitDepth::Sixteen,
+        &data,
+        text,
+        false,
+    )
+}
+
+/// The one PNG writer behind every encoder here: `data` already in `color` / `depth`
+/// layout (row 0 first), `text` as tEXt chunks, an sRGB chunk if `srgb`.
+fn write_png(
+    width: u32,
+    height: u32,
+    color: png::ColorType,
+    depth: png::BitDepth,
+    data: &[u8],
+    text: &[(String, String)],
+    srgb: bool,
+) -> Result<Vec<u8>> {
+    let err = |e: png::EncodingError| Error::encode("PNG", e.to_string());
     let mut out = Vec::new();
     {
         let mut enc = png::Encoder::new(&mut out, width, height);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Sixteen);
-        for (k, v) in text {
-            enc.add_text_chunk(k.clone(), v.clone())
-                .map_err(|e| Error::encode("PNG", e.to_string()))?;
+        enc.set_color(color);
+        enc.set_depth(depth);
+        if srgb {
+            enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
         }
-        let mut w = enc
-            .write_header()
-            .map_err(|e| Error::encode("PNG", e.to_string()))?;
-        w.write_image_data(&data)
-            .map_err(|e| Error::encode("PNG", e.to_string()))?;
-        w.finish()
-            .map_err(|e| Error::encode("PNG", e.to_string()))?;
+        for (k, v) in text {
+            enc.add_text_chunk(k.clone(), v.clone()).map_err(err)?;
+        }
+        let mut w = enc.write_header().map_err(err)?;
+        w.write_image_data(data).map_err(err)?;
+        w.finish().map_err(err)?;
     }
     Ok(out)
 }
@@ -71,19 +92,15 @@ pub fn encode_rgb8(width: u32, height: u32, rgb: &[u8]) -> Result<Vec<u8>> {
     if rgb.len() != 3 * width as usize * height as usize {
         return Err(Error::encode("PNG", "pixel count does not match the size"));
     }
-    let mut out = Vec::new();
-    {
-        let mut enc = png::Encoder::new(&mut out, width, height);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-        let mut w = enc
-            .write_header()
-            .map_err(|e| Error::encode("PNG", e.to_string()))?;
-        w.write_image_data(rgb)
-            .map_err(|e| Error::encode("PNG", e.to_string()))?;
-    }
-    Ok(out)
+    write_png(
+        width,
+        height,
+        png::ColorType::Rgb,
+        png::BitDepth::Eight,
+        rgb,
+        &[],
+        true,
+    )
 }
 
 /// Encodes a two-channel LUT (values in [0, 1], row 0 first) as 8-bit RGB PNG, each
@@ -109,20 +126,15 @@ pub fn encode_lut_rgb8(width: u32, height: u32, texels: &[[f32; 3]]) -> Result<V
         .iter()
         .flat_map(|t| t.map(|v| (f64::from(v) * 255.0).round() as u8))
         .collect();
-    let mut out = Vec::new();
-    {
-        let mut enc = png::Encoder::new(&mut out, width, height);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut w = enc
-            .write_header()
-            .map_err(|e| Error::encode("PNG", e.to_string()))?;
-        w.write_image_data(&data)
-            .map_err(|e| Error::encode("PNG", e.to_string()))?;
-        w.finish()
-            .map_err(|e| Error::encode("PNG", e.to_string()))?;
-    }
-    Ok(out)
+    write_png(
+        width,
+        height,
+        png::ColorType::Rgb,
+        png::BitDepth::Eight,
+        &data,
+        &[],
+        false,
+    )
 }
 
 /// Decodes an 8-bit RGB or RGBA PNG (a screenshot) to RGB, row 0 first.
@@ -234,19 +246,15 @@ pub fn encode_rgbd(size: u32, rows: impl Iterator<Item = [f32; 3]>) -> Result<(V
         clamped += u64::from(c);
         data.extend_from_slice(&p);
     }
-    let mut out = Vec::new();
-    {
-        let mut enc = png::Encoder::new(&mut out, size, size);
-        enc.set_color(png::ColorType::Rgba);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut w = enc
-            .write_header()
-            .map_err(|e| Error::encode("PNG", e.to_string()))?;
-        w.write_image_data(&data)
-            .map_err(|e| Error::encode("PNG", e.to_string()))?;
-        w.finish()
-            .map_err(|e| Error::encode("PNG", e.to_string()))?;
-    }
+    let out = write_png(
+        size,
+        size,
+        png::ColorType::Rgba,
+        png::BitDepth::Eight,
+        &data,
+        &[],
+        false,
+    )?;
     Ok((out, clamped))
 }
 
