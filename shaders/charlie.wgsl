@@ -12,7 +12,7 @@
 struct Params {
     size: u32,
     face: u32,
-    // Texels of the summed level (mips >= 1) or ring points (mip 0).
+    // Ring points (mip 0).
     count: u32,
     // Texels of the sparse set (mips >= 1) or ring cells (mip 0).
     sun_count: u32,

@@ -263,9 +263,14 @@ impl Backend {
                 level,
             )),
             #[cfg(feature = "gpu")]
-            Backend::Gpu(ctx) => {
-                gpu::charlie::prefilter_charlie(ctx, src.pyramid, src.sun, rest, cells, level)
-            }
+            Backend::Gpu(ctx) => gpu::charlie::prefilter_charlie(
+                ctx,
+                src.resident()?,
+                src.pyramid.sizes(),
+                rest,
+                cells,
+                level,
+            ),
         }
     }
 

@@ -1,12 +1,11 @@
 //! The Charlie (sheen) prefilter on the GPU (`shaders/charlie.wgsl`; the CPU twin is
-//! `backend::cpu::charlie`, the plan `plan::charlie`): the summed pyramid level and the
-//! sparse set (or, for mip 0, the rest and the ring cells) are uploaded per mip; one dispatch
-//! per face, one invocation per texel.
+//! `backend::cpu::charlie`, the plan `plan::charlie`): the lobes read the resident
+//! pyramid and sparse set (`GpuSources`) by their tile runs; mip 0's rest and ring
+//! cells are uploaded for it; one dispatch per face, one invocation per texel.
 
-use crate::backend::gpu::specular::GpuTexel;
+use crate::backend::gpu::specular::GpuSources;
 use crate::backend::gpu::GpuContext;
 use crate::plan::charlie::{CharlieLevel, RingCell};
-use crate::plan::source::{SourcePyramid, SourceSet};
 use crate::texture::Cubemap;
 use crate::Result;
 
@@ -19,7 +18,7 @@ pub struct Params {
     pub size: u32,
     /// The face of this dispatch.
     pub face: u32,
-    /// Texels of the summed level (mips >= 1) or ring points (mip 0).
+    /// Ring points (mip 0; 0 for the lobes, which read their runs).
     pub count: u32,
     /// Texels of the sparse set (mips >= 1) or ring cells (mip 0).
     pub sun_count: u32,
@@ -33,25 +32,6 @@ pub struct Params {
     pub tiles_per_side: u32,
 }
 
-fn gpu_texels(set: &SourceSet) -> Vec<GpuTexel> {
-    let mut v: Vec<GpuTexel> = (0..set.len())
-        .map(|k| GpuTexel {
-            dir_omega: [set.dir[0][k], set.dir[1][k], set.dir[2][k], set.omega[k]],
-            weighted: [
-                set.weighted[0][k],
-                set.weighted[1][k],
-                set.weighted[2][k],
-                0.0,
-            ],
-        })
-        .collect();
-    // Bindings may not be empty.
-    if v.is_empty() {
-        v.push(bytemuck::Zeroable::zeroed());
-    }
-    v
-}
-
 /// One Charlie mip (`backend::cpu::charlie::prefilter_charlie` on the GPU): mips >= 1
 /// from the plan's pyramid level and the sparse set, mip 0 from `rest` and `cells`.
 ///
@@ -59,19 +39,18 @@ fn gpu_texels(set: &SourceSet) -> Vec<GpuTexel> {
 /// [`crate::Error::Gpu`] if the device fails or a limit is exceeded.
 pub fn prefilter_charlie(
     ctx: &GpuContext,
-    pyramid: &SourcePyramid,
-    sun: &SourceSet,
+    sources: &GpuSources,
+    pyramid_sizes: &[u32],
     top: &Cubemap,
     cells: &[RingCell],
     level: &CharlieLevel,
 ) -> Result<Cubemap> {
     let ring = level.is_ring();
-    let set = pyramid.all();
     // Bindings may not be empty.
     let (tiles, run_list) = if ring {
         (vec![[0u32; 2]], vec![[0u32; 2]])
     } else {
-        let r = level.tile_runs(pyramid.sizes());
+        let r = level.tile_runs(pyramid_sizes);
         let runs = if r.runs.is_empty() {
             vec![[0u32; 2]]
         } else {
@@ -79,18 +58,8 @@ pub fn prefilter_charlie(
         };
         (r.tiles, runs)
     };
-    // The ring reads only `top`, the lobes only the level and the sparse set: the
-    // unused bindings get one texel.
-    let src = if ring {
-        gpu_texels(&SourceSet::default())
-    } else {
-        gpu_texels(set)
-    };
-    let sun_texels = if ring {
-        gpu_texels(&SourceSet::default())
-    } else {
-        gpu_texels(sun)
-    };
+    // The ring reads only `top` and the cells, the lobes only the resident pyramid and
+    // sparse set: the unused bindings get one texel.
     let top_texels: Vec<[f32; 4]> = if ring {
         top.to_rgba()
             .chunks_exact(4)
@@ -99,11 +68,6 @@ pub fn prefilter_charlie(
     } else {
         vec![[0.0; 4]]
     };
-    ctx.check_binding("the Charlie source", std::mem::size_of_val(&src[..]) as u64)?;
-    ctx.check_binding(
-        "the sparse set",
-        std::mem::size_of_val(&sun_texels[..]) as u64,
-    )?;
     // 6 x vec4 per cell (shaders/charlie.wgsl, `cells`); bindings may not be empty.
     let mut cell_words: Vec<[f32; 4]> = if ring {
         cells
@@ -138,8 +102,6 @@ pub fn prefilter_charlie(
     let face_bytes = u64::from(size) * u64::from(size) * 16;
     ctx.check_binding("one output face", face_bytes)?;
     let pipeline = super::pipeline(ctx, "charlie")?;
-    let src_buf = super::storage(ctx, "charlie source", &src);
-    let sun_buf = super::storage(ctx, "charlie sparse set", &sun_texels);
     let top_buf = super::storage(ctx, "charlie rest", &top_texels);
     let cell_buf = super::storage(ctx, "charlie ring cells", &cell_words);
     ctx.check_binding(
@@ -159,15 +121,11 @@ pub fn prefilter_charlie(
         let params = Params {
             size,
             face,
-            count: if ring {
-                level.ring_points
-            } else {
-                set.len() as u32
-            },
+            count: level.ring_points,
             sun_count: if ring {
                 cells.len() as u32
             } else {
-                sun.len() as u32
+                sources.sun_count
             },
             half_k: level.half_k as f32,
             ring: u32::from(ring),
@@ -186,8 +144,8 @@ pub fn prefilter_charlie(
             &pipeline,
             &[
                 ubuf.as_entire_binding(),
-                src_buf.as_entire_binding(),
-                sun_buf.as_entire_binding(),
+                sources.all.as_entire_binding(),
+                sources.sun.as_entire_binding(),
                 top_buf.as_entire_binding(),
                 wgpu::BindingResource::Buffer(face_out),
                 cell_buf.as_entire_binding(),

@@ -65,9 +65,11 @@ fn texels(set: &SourceSet) -> Vec<GpuTexel> {
 /// The resident inputs of the specular and irradiance stages.
 pub struct GpuSources {
     /// `SourcePyramid::all`: every level, concatenated largest first.
-    all: wgpu::Buffer,
-    sun: wgpu::Buffer,
-    sun_count: u32,
+    pub(super) all: wgpu::Buffer,
+    /// The sparse set.
+    pub(super) sun: wgpu::Buffer,
+    /// Its texel count.
+    pub(super) sun_count: u32,
     pipeline: wgpu::ComputePipeline,
 }
 
