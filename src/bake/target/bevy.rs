@@ -7,11 +7,11 @@
 //! format (Bevy reads RGBA16F, RGBA32F, RGB9E5 and B10G11R11 KTX2 cubes).
 
 use crate::bake::compute::BakeProducts;
-use crate::bake::target::engine_chain;
-use crate::bake::write::{chain_metadata, cube_metadata, write_cube, write_file, WrittenFile};
+use crate::bake::target::write_specular_and_diffuse;
+use crate::bake::write::{write_file, WrittenFile};
 use crate::plan::settings::BakeSettings;
 use crate::plan::target::Target;
-use crate::{Error, Result};
+use crate::Result;
 use std::path::Path;
 
 const SNIPPET: &str = r#"// Written by iblbake for Bevy: specular.ktx2 and diffuse.ktx2 are mirrored in z for
@@ -42,39 +42,19 @@ pub fn write(
     backend: &str,
     source_hash: &str,
 ) -> Result<(Vec<WrittenFile>, Vec<String>)> {
-    let (Some(irr), false) = (&products.irradiance, products.specular.is_empty()) else {
-        return Err(Error::invalid(
-            "--target",
-            "bevy",
-            "needs the specular and irradiance outputs (EnvironmentMapLight takes both)",
-        ));
-    };
-    let note = "Bevy: mirrored in z (value at d is the contract's at (x, y, -z))";
     let mut warnings = Vec::new();
-    let mut files = Vec::new();
-    let mut meta = chain_metadata("specular", settings, backend, source_hash);
-    meta.insert("iblbake.target".into(), note.into());
-    let chain = engine_chain(Target::Bevy, &products.specular);
-    let format = Target::Bevy.cube_format(settings.format);
-    files.push(write_cube(
+    let mut files = write_specular_and_diffuse(
+        Target::Bevy,
         dir,
-        "specular.ktx2",
-        &chain,
-        format,
-        meta,
+        products,
+        settings,
+        (backend, source_hash),
+        (
+            "Bevy: mirrored in z (value at d is the contract's at (x, y, -z))",
+            "needs the specular and irradiance outputs (EnvironmentMapLight takes both)",
+        ),
         &mut warnings,
-    )?);
-    let mut meta = cube_metadata("irradiance", settings, backend, source_hash);
-    meta.insert("iblbake.target".into(), note.into());
-    let diffuse = engine_chain(Target::Bevy, std::slice::from_ref(irr));
-    files.push(write_cube(
-        dir,
-        "diffuse.ktx2",
-        &diffuse,
-        format,
-        meta,
-        &mut warnings,
-    )?);
+    )?;
     files.push(write_file(dir, "bevy_environment.rs", SNIPPET.as_bytes())?);
     Ok((files, warnings))
 }

@@ -10,27 +10,26 @@ pub mod three;
 pub mod x3dom;
 
 use crate::bake::compute::BakeProducts;
-use crate::bake::write::WrittenFile;
+use crate::bake::write::{chain_metadata, cube_metadata, write_cube, WrittenFile};
 use crate::math::direction::{cube_texel_direction, direction_to_cube_texel, CubeFace};
 use crate::plan::settings::BakeSettings;
-use crate::plan::target::{mirror_direction, Axis, Target};
+use crate::plan::target::{mirror_direction, sample_viewer_lookup, Axis, Target};
 use crate::texture::Cubemap;
 use crate::Result;
+use glam::DVec3;
 use std::path::Path;
 
-/// The cube whose value at d is `cube`'s at d with `axis` negated: what an engine that
-/// negates `axis` before its lookup must be given. A reflection of the axis-aligned
-/// cube maps texel centres onto texel centres, so this is a permutation of texels
-/// (x: +X and -X swap and every face's columns reverse), not a resampling.
-#[must_use]
-pub fn mirrored(cube: &Cubemap, axis: Axis) -> Cubemap {
+/// The cube whose texel at direction e holds `cube`'s value at `source(e)`, for a
+/// `source` that maps texel centres onto texel centres (the axis reflections and
+/// quarter turns the engines need): a permutation of texels, not a resampling.
+fn permuted(cube: &Cubemap, source: impl Fn(DVec3) -> DVec3) -> Cubemap {
     let n = cube.size;
     let mut out = Cubemap::new(n);
     for face in CubeFace::ALL {
         for j in 0..n {
             for i in 0..n {
-                let d = mirror_direction(axis, cube_texel_direction(face, i, j, n));
-                let (f, si, sj) = direction_to_cube_texel(d, n);
+                let (f, si, sj) =
+                    direction_to_cube_texel(source(cube_texel_direction(face, i, j, n)), n);
                 let k = out.index(face, i, j);
                 out.texels[k] = cube.get(f, si, sj);
             }
@@ -39,13 +38,68 @@ pub fn mirrored(cube: &Cubemap, axis: Axis) -> Cubemap {
     out
 }
 
-/// The specular chain as `target`'s lookup must see it (mirrored where it mirrors).
+/// The cube whose value at d is `cube`'s at d with `axis` negated: what an engine that
+/// negates `axis` before its lookup must be given (x: +X and -X swap and every face's
+/// columns reverse).
+#[must_use]
+pub fn mirrored(cube: &Cubemap, axis: Axis) -> Cubemap {
+    permuted(cube, |d| mirror_direction(axis, d))
+}
+
+/// The cube the default Sample Viewer must be given: the texel at direction e holds
+/// `cube`'s value at R^-1 e, R = [`sample_viewer_lookup`], so its lookup at R d reads
+/// the contract's value at d (a quarter turn about y).
+#[must_use]
+pub fn turned(cube: &Cubemap) -> Cubemap {
+    permuted(cube, |e| {
+        // R^-1 (x, y, z) = (-z, y, x).
+        let d = DVec3::new(-e.z, e.y, e.x);
+        debug_assert!((sample_viewer_lookup(d) - e).length() < 1e-12);
+        d
+    })
+}
+
+/// A chain (or one cube) as `target`'s lookup must see it: mirrored where the engine
+/// mirrors, turned for the Sample Viewer's default rotation, else as is.
 #[must_use]
 pub fn engine_chain(target: Target, chain: &[Cubemap]) -> Vec<Cubemap> {
-    match target.mirror() {
-        Some(axis) => chain.iter().map(|c| mirrored(c, axis)).collect(),
-        None => chain.to_vec(),
+    match (target, target.mirror()) {
+        (Target::SampleViewer, _) => chain.iter().map(turned).collect(),
+        (_, Some(axis)) => chain.iter().map(|c| mirrored(c, axis)).collect(),
+        (_, None) => chain.to_vec(),
     }
+}
+
+/// The specular chain and the irradiance cube as `specular.ktx2` and `diffuse.ktx2`
+/// through [`engine_chain`], each with the contract's metadata plus `note` as
+/// `iblbake.target`: the pair Bevy and the Sample Viewer bind. `why` says, for the
+/// error without both, what the engine takes.
+///
+/// # Errors
+/// [`crate::Error::InvalidParameter`] without the specular and irradiance cubes,
+/// [`crate::Error::Io`], [`crate::Error::Encode`].
+pub(crate) fn write_specular_and_diffuse(
+    target: Target,
+    dir: &Path,
+    products: &BakeProducts,
+    settings: &BakeSettings,
+    (backend, source_hash): (&str, &str),
+    (note, why): (&str, &str),
+    warnings: &mut Vec<String>,
+) -> Result<Vec<WrittenFile>> {
+    let (Some(irr), false) = (&products.irradiance, products.specular.is_empty()) else {
+        return Err(crate::Error::invalid("--target", target.name(), why));
+    };
+    let format = target.cube_format(settings.format);
+    let mut meta = chain_metadata("specular", settings, backend, source_hash);
+    meta.insert("iblbake.target".into(), note.into());
+    let chain = engine_chain(target, &products.specular);
+    let specular = write_cube(dir, "specular.ktx2", &chain, format, meta, warnings)?;
+    let mut meta = cube_metadata("irradiance", settings, backend, source_hash);
+    meta.insert("iblbake.target".into(), note.into());
+    let diffuse = engine_chain(target, std::slice::from_ref(irr));
+    let diffuse = write_cube(dir, "diffuse.ktx2", &diffuse, format, meta, warnings)?;
+    Ok(vec![specular, diffuse])
 }
 
 /// Writes `target`'s files for `products` (baked with `settings`, whose mapping is

@@ -20,7 +20,8 @@
 //!   `TEXTURE_CUBE_MAP_POSITIVE_X + i`; the lookup turns the direction by
 //!   `u_EnvRotation`, 90 degrees about y by default
 //!   ([`crate::plan::target::sample_viewer_lookup`]). The cubes here are the contract's
-//!   turned back, so the default viewer lands on the contract's value.
+//!   turned back (`bake::target::turned`), so the default viewer lands on the
+//!   contract's value.
 //! - Diffuse: `getDiffuseLight(n) = texture(u_LambertianEnvSampler, u_EnvRotation * n)`,
 //!   used as `f_diffuse = getDiffuseLight(n) * baseColor.rgb` (`pbr.frag`), no 1/pi;
 //!   the filter's Lambertian cube is the cosine-weighted mean of L ("lambertian /=
@@ -42,42 +43,14 @@
 //! these files into an `environment` itself, as `sample-viewer.json` says.
 
 use crate::bake::compute::BakeProducts;
-use crate::bake::write::{
-    chain_metadata, charlie_lut_rgb, charlie_metadata, cube_metadata, write_cube, write_file,
-    WrittenFile,
-};
-use crate::math::direction::{cube_texel_direction, direction_to_cube_texel, CubeFace};
+use crate::bake::target::{engine_chain, write_specular_and_diffuse};
+use crate::bake::write::{charlie_lut_rgb, charlie_metadata, write_cube, write_file, WrittenFile};
 use crate::plan::lut::LutPlan;
 use crate::plan::settings::BakeSettings;
-use crate::plan::target::{sample_viewer_lookup, Target};
-use crate::texture::{BrdfLut, Cubemap, LutVariant};
+use crate::plan::target::Target;
+use crate::texture::{BrdfLut, LutVariant};
 use crate::{Error, Result};
-use glam::DVec3;
 use std::path::Path;
-
-/// The cube the default Sample Viewer must be given: the texel at direction e holds
-/// `cube`'s value at R^-1 e, R = [`sample_viewer_lookup`], so its lookup at R d reads
-/// the contract's value at d. R maps texel centres onto texel centres (a quarter
-/// turn about y), so this is a permutation of texels.
-#[must_use]
-pub fn turned(cube: &Cubemap) -> Cubemap {
-    let n = cube.size;
-    let mut out = Cubemap::new(n);
-    for face in CubeFace::ALL {
-        for j in 0..n {
-            for i in 0..n {
-                let e = cube_texel_direction(face, i, j, n);
-                // R^-1 (x, y, z) = (-z, y, x).
-                let d = DVec3::new(-e.z, e.y, e.x);
-                debug_assert!((sample_viewer_lookup(d) - e).length() < 1e-12);
-                let (f, si, sj) = direction_to_cube_texel(d, n);
-                let k = out.index(face, i, j);
-                out.texels[k] = cube.get(f, si, sj);
-            }
-        }
-    }
-    out
-}
 
 /// The height-correlated GGX LUT the viewer reads: the bake's, if it made one, else
 /// built here at the bake's LUT size.
@@ -109,38 +82,21 @@ pub fn write(
     backend: &str,
     source_hash: &str,
 ) -> Result<(Vec<WrittenFile>, Vec<String>)> {
-    let (Some(irr), false) = (&products.irradiance, products.specular.is_empty()) else {
-        return Err(Error::invalid(
-            "--target",
-            "sample-viewer",
-            "needs the specular and irradiance outputs (the viewer binds both cubes)",
-        ));
-    };
     let note = "glTF Sample Viewer: turned for u_EnvRotation = rotateY(90 deg) (value at d is the contract's at (-z, y, x))";
-    let format = Target::SampleViewer.cube_format(settings.format);
     let mut warnings = Vec::new();
-    let mut files = Vec::new();
-    let mut meta = chain_metadata("specular", settings, backend, source_hash);
-    meta.insert("iblbake.target".into(), note.into());
-    let chain: Vec<Cubemap> = products.specular.iter().map(turned).collect();
-    files.push(write_cube(
+    let mut files = write_specular_and_diffuse(
+        Target::SampleViewer,
         dir,
-        "specular.ktx2",
-        &chain,
-        format,
-        meta,
+        products,
+        settings,
+        (backend, source_hash),
+        (
+            note,
+            "needs the specular and irradiance outputs (the viewer binds both cubes)",
+        ),
         &mut warnings,
-    )?);
-    let mut meta = cube_metadata("irradiance", settings, backend, source_hash);
-    meta.insert("iblbake.target".into(), note.into());
-    files.push(write_cube(
-        dir,
-        "diffuse.ktx2",
-        &[turned(irr)],
-        format,
-        meta,
-        &mut warnings,
-    )?);
+    )?;
+    let format = Target::SampleViewer.cube_format(settings.format);
     let lut = ggx_lut(products, settings)?;
     let png = crate::io::png::encode_rg8(lut.width, lut.height, &lut.texels)?;
     files.push(write_file(dir, "lut_ggx.png", &png)?);
@@ -154,7 +110,7 @@ pub fn write(
     } else {
         let mut meta = charlie_metadata(settings, backend, source_hash);
         meta.insert("iblbake.target".into(), note.into());
-        let sheen: Vec<Cubemap> = products.charlie.iter().map(turned).collect();
+        let sheen = engine_chain(Target::SampleViewer, &products.charlie);
         files.push(write_cube(
             dir,
             "sheen.ktx2",
@@ -176,7 +132,7 @@ pub fn write(
         "generator": crate::PRODUCER,
         "renderer": "KhronosGroup/glTF-Sample-Renderer (ibl.glsl 79f90e2, renderer.js aa1ab25, ibl_sampler.js 940ae60)",
         "environmentRotation": 90.0,
-        "mipCount": chain.len(),
+        "mipCount": products.specular.len(),
         "ggx": {"file": "specular.ktx2", "samplesEnvironmentsPath": "<env>/ggx/specular.ktx2", "uniform": "u_GGXEnvSampler"},
         "lambertian": {"file": "diffuse.ktx2", "samplesEnvironmentsPath": "<env>/lambertian/diffuse.ktx2", "uniform": "u_LambertianEnvSampler"},
         "ggxLut": {"file": "lut_ggx.png", "uniform": "u_GGXLUT", "variant": "smith-correlated", "channels": "R = A (scale), G = B (bias), 8-bit linear", "rows": "first row roughness 0; x = NdotV"},
