@@ -246,7 +246,6 @@ impl CharlieLevel {
         let kc = sizes.len() - 1;
         let theta_cap = self.cap_mu.map(|m| if m < 1.0 { m.acos() } else { -1.0 });
         quadtree_runs(self.size, sizes, kb, |radius| {
-            let sizes = sizes.to_vec();
             move |l: usize, cos_d: f64| {
                 let rho = 1.5 / f64::from(sizes[l]);
                 let theta = cos_d.clamp(-1.0, 1.0).acos();
