@@ -7,7 +7,7 @@
 )]
 
 use crate::math::direction::{direction_to_equirect_texel, CubeFace, EquirectLocator};
-use crate::math::polygon::Polygon;
+use crate::math::polygon::grid_overlaps;
 use crate::math::solid_angle::face_area_integral;
 use crate::plan::fast::AreaRule;
 use crate::texture::{Cubemap, Equirect};
@@ -33,14 +33,14 @@ fn phi_z(d: glam::DVec3) -> (f64, f64) {
 /// first, phi unwrapped), clipped against the probe's texel grid: calls `add(probe texel index, solid angle)` per overlapped texel and returns the
 /// probe columns and rows it spans, `[c0, c1, r0, r1]` (columns unwrapped). `None` (and
 /// no call) where the polygon is not used.
-fn polygon_overlaps<const N: usize>(
+fn polygon_overlaps<const M: usize>(
     probe: &Equirect,
     raw: &[(f64, f64)],
     row_cos: &[f64],
     mut add: impl FnMut(usize, f64),
 ) -> Option<[i64; 4]> {
     let (w, h) = (probe.width, probe.height);
-    let mut pts = [(0.0f64, 0.0f64); 64];
+    let mut pts = [(0.0f64, 0.0f64); M];
     let (phi0, z0) = raw[0];
     for (p, &(mut phi, z)) in pts.iter_mut().zip(raw) {
         if z.abs() > POLAR_Z {
@@ -54,10 +54,9 @@ fn polygon_overlaps<const N: usize>(
         }
         *p = (phi - phi0, z - z0);
     }
-    let k4 = raw.len();
-    let poly = Polygon::<N>::new(&pts[..k4]);
+    let pts = &pts[..raw.len().min(M)];
     let (mut p_lo, mut p_hi, mut z_lo, mut z_hi) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for &(p, z) in &poly.v[..poly.n] {
+    for &(p, z) in pts {
         (p_lo, p_hi, z_lo, z_hi) = (p_lo.min(p), p_hi.max(p), z_lo.min(z), z_hi.max(z));
     }
     if p_hi - p_lo > 0.5 * PI {
@@ -71,35 +70,12 @@ fn polygon_overlaps<const N: usize>(
     let (c0, c1) = (col_of(p_lo), col_of(p_hi));
     let (r0, r1) = (row_of(z_hi), row_of(z_lo));
     let col_phi = |c: i64| 2.0 * PI * c as f64 / f64::from(w) - PI - phi0;
-    // Peel the polygon column by column (left to right), each column row by row
-    // (top to bottom, z decreasing): one split per boundary.
-    let (mut rest, mut strip, mut right) = (poly, Polygon::<N>::empty(), Polygon::<N>::empty());
-    let (mut col, mut cell, mut below) = (
-        Polygon::<N>::empty(),
-        Polygon::<N>::empty(),
-        Polygon::<N>::empty(),
-    );
-    for c in c0..=c1 {
-        rest.split_into(0, col_phi(c + 1), &mut strip, &mut right);
-        std::mem::swap(&mut rest, &mut right);
-        if strip.n < 3 {
-            continue;
-        }
+    // Row r spans z in [cos(pi (r + 1) / h), cos(pi r / h)].
+    let row_z = |r: i64| row_cos[r as usize] - z0;
+    grid_overlaps::<M>(pts, (c0, c1), (r0, r1), col_phi, row_z, |c, r, area| {
         let x = c.rem_euclid(i64::from(w)) as usize;
-        std::mem::swap(&mut col, &mut strip);
-        for r in r0..=r1 {
-            // Row r spans z in [cos(pi (r + 1) / h), cos(pi r / h)].
-            col.split_into(1, row_cos[r as usize + 1] - z0, &mut below, &mut cell);
-            std::mem::swap(&mut col, &mut below);
-            let area = cell.area();
-            if area > 0.0 {
-                add(r as usize * w as usize + x, area);
-            }
-            if col.n < 3 {
-                break;
-            }
-        }
-    }
+        add(r as usize * w as usize + x, area);
+    });
     Some([c0, c1, r0, r1])
 }
 
@@ -113,12 +89,13 @@ pub const REFINED_SEGMENTS: u32 = 16;
 pub const REFINED_SUB_CELLS: u32 = 64;
 
 /// Whether a probe texel flagged in `mask` lies within one texel of the span
-/// `[c0, c1, r0, r1]` (columns wrap around).
-fn bright_near(mask: &[bool], w: u32, h: u32, span: [i64; 4]) -> bool {
+/// `[c0, c1, r0, r1]` (columns wrap around); `row_any[r]` says whether row r has one
+/// at all (most rows have none, so most footprints read no mask texel).
+fn bright_near(mask: &[bool], row_any: &[bool], w: u32, h: u32, span: [i64; 4]) -> bool {
     let [c0, c1, r0, r1] = span;
     let (w, h) = (i64::from(w), i64::from(h));
     (r0 - 1..=r1 + 1)
-        .filter(|r| (0..h).contains(r))
+        .filter(|r| (0..h).contains(r) && row_any[*r as usize])
         .any(|r| (c0 - 1..=c1 + 1).any(|c| mask[(r * w + c.rem_euclid(w)) as usize]))
 }
 
@@ -215,6 +192,11 @@ fn resample_texels(
         .map(|r| (PI * f64::from(r) / f64::from(probe.height)).cos())
         .collect();
     let locator = EquirectLocator::new(probe.width, probe.height);
+    let row_any: Vec<bool> = sparse.map_or_else(Vec::new, |m| {
+        m.chunks(probe.width as usize)
+            .map(|row| row.contains(&true))
+            .collect()
+    });
     // (phi, z) of every face's texel corners, (size + 1)^2 per face, when level 0 takes
     // 1 chord per edge (what every texel's polygon would compute for its 4 corners).
     let corner_table: Vec<(f64, f64)> = if rule.segments == 1 && which.is_none() {
@@ -267,26 +249,26 @@ fn resample_texels(
             // The polygon's points: 1 chord per edge reads the face's shared corner
             // table (the same values as computed here, once per node instead of 4x).
             let k = segments.clamp(1, 16) as usize;
-            let mut raw = [(0.0f64, 0.0f64); 64];
             if k == 1 && !corner_table.is_empty() {
                 let (f, s1) = (face.index(), size as usize + 1);
                 let at = |a: u32, b: u32| corner_table[(f * s1 + b as usize) * s1 + a as usize];
-                raw[..4].copy_from_slice(&[at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)]);
-            } else {
-                for e in 0..4 {
-                    let (a, b) = (corners[e], corners[(e + 1) % 4]);
-                    for s in 0..k {
-                        let t = s as f64 / k as f64;
-                        raw[e * k + s] =
-                            phi_z(face.direction(a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1)));
-                    }
+                let raw = [at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)];
+                return polygon_overlaps::<4>(probe, &raw, &row_cos, |x, dw| add(sum, x, dw));
+            }
+            let mut raw = [(0.0f64, 0.0f64); 64];
+            for e in 0..4 {
+                let (a, b) = (corners[e], corners[(e + 1) % 4]);
+                for s in 0..k {
+                    let t = s as f64 / k as f64;
+                    raw[e * k + s] =
+                        phi_z(face.direction(a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1)));
                 }
             }
             let raw = &raw[..4 * k];
             if k <= 2 {
-                polygon_overlaps::<16>(probe, raw, &row_cos, |x, dw| add(sum, x, dw))
+                polygon_overlaps::<8>(probe, raw, &row_cos, |x, dw| add(sum, x, dw))
             } else {
-                polygon_overlaps::<80>(probe, raw, &row_cos, |x, dw| add(sum, x, dw))
+                polygon_overlaps::<64>(probe, raw, &row_cos, |x, dw| add(sum, x, dw))
             }
         };
         if let Some(span) = polygon(rule.segments, &mut sum) {
@@ -294,7 +276,7 @@ fn resample_texels(
             // with more chords (the decision is per texel, from the plan's sparse set).
             if let Some(mask) = sparse {
                 if rule.segments < REFINED_SEGMENTS
-                    && bright_near(mask, probe.width, probe.height, span)
+                    && bright_near(mask, &row_any, probe.width, probe.height, span)
                 {
                     sum = ([0.0; 3], [0.0; 3], 0.0);
                     polygon(REFINED_SEGMENTS, &mut sum);
