@@ -178,52 +178,80 @@ pub fn write_bake(
     source_hash: &str,
 ) -> Result<(Vec<WrittenFile>, Vec<String>)> {
     let plan = &settings.plan;
-    let mut files = Vec::new();
-    let mut warnings = Vec::new();
-    if !products.specular.is_empty() {
-        let mut meta = chain_metadata("specular", settings, backend, source_hash);
-        if let Some(levels) = settings.exact_levels_list() {
-            // A scene-aware bake: only these mips hold the GGX integral; the others are
-            // the 2 x 2 mean of the mip above (plan::scene, bake::compute).
-            meta.insert("iblbake.exactLevels".into(), levels);
-        }
-        files.push(write_cube(
-            dir,
-            "specular.ktx2",
-            &products.specular,
-            settings.format,
-            meta,
-            &mut warnings,
-        )?);
-    }
-    if !products.charlie.is_empty() {
-        files.push(write_cube(
-            dir,
-            CHARLIE_CUBE,
-            &products.charlie,
-            settings.format,
-            charlie_metadata(settings, backend, source_hash),
-            &mut warnings,
-        )?);
-    }
-    if let (Some(lut), Some(lut_plan)) = (&products.charlie_lut, &settings.charlie_lut) {
-        files.push(write_charlie_lut(dir, lut, lut_plan)?);
-    }
-    if let Some(irr) = &products.irradiance {
-        let mut meta = cube_metadata("irradiance", settings, backend, source_hash);
-        meta.insert(
-            "iblbake.irradiance".into(),
-            "I(n) = (1/pi) Integral L max(n.l, 0) dl".into(),
-        );
-        files.push(write_cube(
-            dir,
-            "irradiance.ktx2",
-            std::slice::from_ref(irr),
-            settings.format,
-            meta,
-            &mut warnings,
-        )?);
-    }
+    // The cubes and the LUT files are encoded side by side (the LUTs' PNG compression
+    // is as long as the cubes' conversion); the files keep their order.
+    let (cubes, lut_files) = rayon::join(
+        || -> Result<(Vec<WrittenFile>, Vec<String>)> {
+            let mut files = Vec::new();
+            let mut warnings = Vec::new();
+            if !products.specular.is_empty() {
+                let mut meta = chain_metadata("specular", settings, backend, source_hash);
+                if let Some(levels) = settings.exact_levels_list() {
+                    // A scene-aware bake: only these mips hold the GGX integral; the others are
+                    // the 2 x 2 mean of the mip above (plan::scene, bake::compute).
+                    meta.insert("iblbake.exactLevels".into(), levels);
+                }
+                files.push(write_cube(
+                    dir,
+                    "specular.ktx2",
+                    &products.specular,
+                    settings.format,
+                    meta,
+                    &mut warnings,
+                )?);
+            }
+            if !products.charlie.is_empty() {
+                files.push(write_cube(
+                    dir,
+                    CHARLIE_CUBE,
+                    &products.charlie,
+                    settings.format,
+                    charlie_metadata(settings, backend, source_hash),
+                    &mut warnings,
+                )?);
+            }
+            if let (Some(lut), Some(lut_plan)) = (&products.charlie_lut, &settings.charlie_lut) {
+                files.push(write_charlie_lut(dir, lut, lut_plan)?);
+            }
+            if let Some(irr) = &products.irradiance {
+                let mut meta = cube_metadata("irradiance", settings, backend, source_hash);
+                meta.insert(
+                    "iblbake.irradiance".into(),
+                    "I(n) = (1/pi) Integral L max(n.l, 0) dl".into(),
+                );
+                files.push(write_cube(
+                    dir,
+                    "irradiance.ktx2",
+                    std::slice::from_ref(irr),
+                    settings.format,
+                    meta,
+                    &mut warnings,
+                )?);
+            }
+            Ok((files, warnings))
+        },
+        || -> Result<Vec<WrittenFile>> {
+            let mut files = Vec::new();
+            for (lut, plan) in products.luts.iter().zip(&settings.luts) {
+                let mut meta = lut_metadata(plan, "rg16f");
+                // The bake's LUTs always come from the CPU kernel (or its cache).
+                meta.insert("iblbake.backend".into(), "cpu".into());
+                for ext in ["png", "ktx2"] {
+                    let name = format!("brdf_{}.{ext}", lut.variant.name());
+                    let bytes = crate::io::write_lut(
+                        &dir.join(&name),
+                        lut,
+                        &meta,
+                        PixelFormat::Rg16f,
+                        None,
+                    )?;
+                    files.push(WrittenFile { name, bytes });
+                }
+            }
+            Ok(files)
+        },
+    );
+    let (mut files, warnings) = cubes?;
     if let (Some(sh), true) = (&products.sh9, settings.outputs.has(Output::Sh)) {
         let v = serde_json::json!({
             "producer": crate::PRODUCER,
@@ -236,17 +264,7 @@ pub fn write_bake(
         let text = serde_json::to_string_pretty(&v).unwrap_or_default() + "\n";
         files.push(write_file(dir, "sh9.json", text.as_bytes())?);
     }
-    for (lut, plan) in products.luts.iter().zip(&settings.luts) {
-        let mut meta = lut_metadata(plan, "rg16f");
-        // The bake's LUTs always come from the CPU kernel (or its cache).
-        meta.insert("iblbake.backend".into(), "cpu".into());
-        for ext in ["png", "ktx2"] {
-            let name = format!("brdf_{}.{ext}", lut.variant.name());
-            let bytes =
-                crate::io::write_lut(&dir.join(&name), lut, &meta, PixelFormat::Rg16f, None)?;
-            files.push(WrittenFile { name, bytes });
-        }
-    }
+    files.extend(lut_files?);
     if settings.outputs.has(Output::Manifest) {
         let mf = ManifestFiles {
             specular: "specular.ktx2".into(),

@@ -61,31 +61,48 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Equirect> {
     }
     // Chunks read so far by the decode: the one failing is the last one read.
     let chunks_read = std::cell::Cell::new(0usize);
-    let image = read()
-        .no_deep_data()
-        .largest_resolution_level()
-        .rgba_channels(
-            |size, channels| {
-                let has_alpha = channels.3.is_some();
-                (
-                    Rows::new(size.width(), size.height()),
-                    if has_alpha { 4u8 } else { 3u8 },
-                )
-            },
-            |(rows, _), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
-                rows.set(pos.x(), pos.y(), [r, g, b]);
-            },
-        )
-        .first_valid_layer()
-        .all_attributes()
-        .non_parallel()
-        .on_progress(|_| chunks_read.set(chunks_read.get() + 1))
-        .from_chunks(chunks)
-        .map_err(|e| match (chunks_read.get(), chunk_count) {
-            (0, _) => exr_err("pixel data", e),
-            (k, Some(n)) => exr_err(&format!("chunk {} of {n}", k - 1), e),
-            (k, None) => exr_err(&format!("chunk {}", k - 1), e),
-        })?;
+    // Blocks decompress in parallel; a failure is decoded again in file order, so the
+    // message names the chunk that broke.
+    let decode_all = |parallel: bool, chunks| {
+        chunks_read.set(0);
+        let reader = read()
+            .no_deep_data()
+            .largest_resolution_level()
+            .rgba_channels(
+                |size, channels| {
+                    let has_alpha = channels.3.is_some();
+                    (
+                        Rows::new(size.width(), size.height()),
+                        if has_alpha { 4u8 } else { 3u8 },
+                    )
+                },
+                |(rows, _), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
+                    rows.set(pos.x(), pos.y(), [r, g, b]);
+                },
+            )
+            .first_valid_layer()
+            .all_attributes();
+        let reader = if parallel {
+            reader
+        } else {
+            reader.non_parallel()
+        };
+        reader
+            .on_progress(|_| chunks_read.set(chunks_read.get() + 1))
+            .from_chunks(chunks)
+    };
+    let image = match decode_all(true, chunks) {
+        Ok(image) => image,
+        Err(_) => {
+            let chunks =
+                exr::block::read(Cursor::new(bytes), false).map_err(|e| exr_err("header", e))?;
+            decode_all(false, chunks).map_err(|e| match (chunks_read.get(), chunk_count) {
+                (0, _) => exr_err("pixel data", e),
+                (k, Some(n)) => exr_err(&format!("chunk {} of {n}", k - 1), e),
+                (k, None) => exr_err(&format!("chunk {}", k - 1), e),
+            })?
+        }
+    };
     let size = image.layer_data.size;
     let (rows, channels) = image.layer_data.channel_data.pixels;
     let (width, height) = (u32::try_from(size.width()), u32::try_from(size.height()));

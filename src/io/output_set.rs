@@ -18,6 +18,7 @@
 //!   and how an incremental bake knows the set is up to date and intact.
 
 use crate::{Error, Result};
+use rayon::prelude::*;
 use sha2::{Digest, Sha256};
 use std::fs::File;
 use std::path::{Path, PathBuf};
@@ -277,16 +278,20 @@ impl SetWriter {
     /// # Errors
     /// [`Error::Io`] naming the file or folder; the previous set is then untouched.
     pub fn commit(mut self, stamp: serde_json::Value) -> Result<SetRecord> {
-        let mut files = Vec::new();
-        for name in files_in(&self.tmp).map_err(|e| Error::io(&self.tmp, e))? {
-            let path = self.tmp.join(&name);
-            let bytes = std::fs::read(&path).map_err(|err| Error::io(&path, err))?;
-            files.push(SetFile {
-                name,
-                bytes: bytes.len() as u64,
-                sha256: sha256_hex(&bytes),
-            });
-        }
+        // Hashed side by side, recorded in name order.
+        let files = files_in(&self.tmp)
+            .map_err(|e| Error::io(&self.tmp, e))?
+            .into_par_iter()
+            .map(|name| {
+                let path = self.tmp.join(&name);
+                let bytes = std::fs::read(&path).map_err(|err| Error::io(&path, err))?;
+                Ok(SetFile {
+                    name,
+                    bytes: bytes.len() as u64,
+                    sha256: sha256_hex(&bytes),
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
         for d in files
             .iter()
             .filter_map(|f| f.name.split_once('/').map(|p| p.0))
