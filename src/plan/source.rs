@@ -8,11 +8,14 @@
 )]
 
 use crate::math::direction::{cube_texel_direction, equirect_texel_direction, CubeFace};
-use crate::math::solid_angle::{cube_texel_solid_angle, equirect_texel_solid_angle};
+use crate::math::solid_angle::{
+    cube_texel_solid_angle, equirect_texel_solid_angle, face_area_integral,
+};
 use crate::plan::fast::{source_index, FastPlan};
 use crate::texture::equirect::LUMINANCE;
 use crate::texture::{Cubemap, Equirect};
 use glam::DVec3;
+use rayon::prelude::*;
 
 /// A set of source texels as f32 structure-of-arrays (the layout the WGSL kernels read
 /// too): unit direction, radiance times solid angle, solid angle (sr). A cube level is in
@@ -96,10 +99,12 @@ impl SourcePyramid {
     pub fn from_cube(top: &Cubemap, max_size: u32) -> Self {
         let mut all = SourceSet::default();
         let mut sizes = Vec::new();
-        let mut cube = top.clone();
+        // The merged levels; the top is read where it is (no copy of a level-0-sized cube).
+        let mut merged: Option<Cubemap> = None;
         loop {
+            let cube = merged.as_ref().unwrap_or(top);
             if cube.size <= max_size.max(8) {
-                let l = SourceSet::from_cube(&cube);
+                let l = SourceSet::from_cube(cube);
                 for c in 0..3 {
                     all.dir[c].extend_from_slice(&l.dir[c]);
                     all.weighted[c].extend_from_slice(&l.weighted[c]);
@@ -110,7 +115,7 @@ impl SourcePyramid {
             if cube.size <= 8 {
                 break;
             }
-            cube = merge_2x2(&cube);
+            merged = Some(merge_2x2(cube));
         }
         SourcePyramid { all, sizes }
     }
@@ -144,29 +149,46 @@ impl SourcePyramid {
 }
 
 /// One 2 x 2 merge of a cube, weighted by the exact texel solid angles (the box filter
-/// of the same probe over the larger texels).
+/// of the same probe over the larger texels). The solid angles are the same on every
+/// face: one table of the face's area integral at the (n + 1)^2 texel corners, each
+/// texel the same four-term difference as [`cube_texel_solid_angle`] (same values,
+/// bit for bit), and the output rows side by side.
 fn merge_2x2(c: &Cubemap) -> Cubemap {
     let (n, m) = (c.size, c.size / 2);
+    let n1 = n as usize + 1;
+    let coord = |k: usize| 2.0 * k as f64 / f64::from(n) - 1.0;
+    let nodes: Vec<f64> = (0..n1 * n1)
+        .into_par_iter()
+        .map(|k| face_area_integral(coord(k % n1), coord(k / n1)))
+        .collect();
+    let omega = |i: u32, j: u32| {
+        let (i, j) = (i as usize, j as usize);
+        let f = |a: usize, b: usize| nodes[b * n1 + a];
+        f(i + 1, j + 1) - f(i, j + 1) - f(i + 1, j) + f(i, j)
+    };
     let mut out = Cubemap::new(m);
-    for face in CubeFace::ALL {
-        for j in 0..m {
-            for i in 0..m {
+    let m_us = m as usize;
+    out.texels
+        .par_chunks_mut(m_us)
+        .enumerate()
+        .for_each(|(row, texels)| {
+            let face = CubeFace::ALL[row / m_us];
+            let j = (row % m_us) as u32;
+            for (i, texel) in (0..m).zip(texels.iter_mut()) {
                 let mut rad = [0.0f64; 3];
-                let mut omega = 0.0;
+                let mut total = 0.0;
                 for (di, dj) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
                     let (ii, jj) = (2 * i + di, 2 * j + dj);
-                    let w = cube_texel_solid_angle(ii, jj, n);
+                    let w = omega(ii, jj);
                     let t = c.get(face, ii, jj);
                     for ch in 0..3 {
                         rad[ch] += f64::from(t[ch]) * w;
                     }
-                    omega += w;
+                    total += w;
                 }
-                let k = out.index(face, i, j);
-                out.texels[k] = rad.map(|v| (v / omega) as f32);
+                *texel = rad.map(|v| (v / total) as f32);
             }
-        }
-    }
+        });
     out
 }
 
