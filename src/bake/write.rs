@@ -4,7 +4,7 @@ use crate::bake::compute::BakeProducts;
 use crate::bake::manifest::{self, ManifestFiles};
 use crate::bake::metadata::lut_metadata;
 use crate::io::atomic::write_atomic;
-use crate::io::ktx2::{self, KtxTexture};
+use crate::io::ktx2;
 use crate::plan::settings::{BakeSettings, Output};
 use crate::texture::{Cubemap, PixelFormat};
 use crate::Result;
@@ -75,16 +75,8 @@ pub(crate) fn write_cube(
     metadata: BTreeMap<String, String>,
     warnings: &mut Vec<String>,
 ) -> Result<WrittenFile> {
-    let tex = KtxTexture {
-        format,
-        width: levels[0].size,
-        height: levels[0].size,
-        faces: 6,
-        levels: levels.iter().map(Cubemap::to_rgba).collect(),
-        metadata,
-        zstd_level: None,
-    };
-    let (bytes, report) = ktx2::encode(&tex)?;
+    let texels: Vec<&[[f32; 3]]> = levels.iter().map(|c| c.texels.as_slice()).collect();
+    let (bytes, report) = ktx2::encode_rgb_cube(format, &texels, metadata)?;
     if report.clamped_high > 0 {
         warnings.push(format!(
             "{name}: {} channel values exceed {} ({}) and were clamped; use --format rgba32f to keep them",

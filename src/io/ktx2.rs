@@ -64,26 +64,87 @@ const IDENTIFIER: [u8; 12] = [
 /// not square, too many levels) or zstd fails.
 pub fn encode(tex: &KtxTexture) -> Result<(Vec<u8>, EncodeReport)> {
     validate(tex)?;
-    let mut report = EncodeReport::default();
-    let raw_levels: Vec<Vec<u8>> = tex
-        .levels
-        .iter()
-        .map(|l| encode_texels(tex.format, l, &mut report))
-        .collect();
-    let levels: Vec<Vec<u8>> = match tex.zstd_level {
-        None => raw_levels.clone(),
-        Some(level) => raw_levels
-            .iter()
-            .map(|l| {
-                zstd::bulk::compress(l, level)
-                    .map_err(|e| Error::encode("KTX2", format!("zstd: {e}")))
-            })
-            .collect::<Result<_>>()?,
+    let levels: Vec<&[f32]> = tex.levels.iter().map(Vec::as_slice).collect();
+    encode_parts(tex, &levels, tex.format.input_channels())
+}
+
+/// Encodes an uncompressed cube from RGB texels (alpha 1 where the format has one),
+/// each level `(size >> m)^2 x 6` texels in KTX2 face order, read where they are: no
+/// RGBA copy and no per-level buffer (at face 2048 those were 0.6 GB of fresh pages).
+///
+/// # Errors
+/// [`Error::Encode`] if a level's size is not the chain's or there are too many levels.
+pub fn encode_rgb_cube(
+    format: KtxFormat,
+    levels: &[&[[f32; 3]]],
+    metadata: BTreeMap<String, String>,
+) -> Result<(Vec<u8>, EncodeReport)> {
+    let texels0 = levels.first().map_or(0, |l| l.len() / 6);
+    let size = texels0.isqrt() as u32;
+    let tex = KtxTexture {
+        format,
+        width: size,
+        height: size,
+        faces: 6,
+        levels: Vec::new(),
+        metadata,
+        zstd_level: None,
     };
+    let max_levels = 32 - size.leading_zeros();
+    if size == 0 || levels.len() as u32 > max_levels {
+        return Err(Error::encode(
+            "KTX2",
+            format!("{} mip levels for a {size}x{size} cube", levels.len()),
+        ));
+    }
+    for (m, level) in levels.iter().enumerate() {
+        let n = (size >> m).max(1) as usize;
+        if level.len() != 6 * n * n || format.input_channels() < 3 {
+            return Err(Error::encode(
+                "KTX2",
+                format!(
+                    "level {m} holds {} RGB texels, {} expected",
+                    level.len(),
+                    6 * n * n
+                ),
+            ));
+        }
+    }
+    let flat: Vec<&[f32]> = levels.iter().map(|l| l.as_flattened()).collect();
+    encode_parts(&tex, &flat, 3)
+}
+
+/// The file of `tex`'s shape and metadata with `levels` as its data, `channels` floats
+/// per texel (the format's, or 3 for RGB into an RGBA format).
+fn encode_parts(
+    tex: &KtxTexture,
+    data: &[&[f32]],
+    channels: usize,
+) -> Result<(Vec<u8>, EncodeReport)> {
+    let mut report = EncodeReport::default();
+    let texel_count = |m: usize| data[m].len() / channels;
+    let raw_lens: Vec<usize> = (0..data.len())
+        .map(|m| texel_count(m) * tex.format.texel_bytes())
+        .collect();
+    // Supercompressed levels are encoded and compressed first; plain ones are encoded
+    // straight into the file below.
+    let compressed: Option<Vec<Vec<u8>>> = match tex.zstd_level {
+        None => None,
+        Some(level) => Some(
+            data.iter()
+                .map(|l| {
+                    let raw = encode_texels_from(tex.format, l, channels, &mut report);
+                    zstd::bulk::compress(&raw, level)
+                        .map_err(|e| Error::encode("KTX2", format!("zstd: {e}")))
+                })
+                .collect::<Result<_>>()?,
+        ),
+    };
+    let stored_len = |m: usize| compressed.as_ref().map_or(raw_lens[m], |c| c[m].len());
     let dfd = data_format_descriptor(tex.format, tex.zstd_level.is_some());
     let kvd = key_value_data(&tex.metadata);
 
-    let level_count = tex.levels.len();
+    let level_count = data.len();
     let header_len = 12 + 9 * 4 + 4 * 4 + 2 * 8;
     let index_len = level_count * 24;
     let dfd_offset = header_len + index_len;
@@ -102,7 +163,7 @@ pub fn encode(tex: &KtxTexture) -> Result<(Vec<u8>, EncodeReport)> {
     for m in (0..level_count).rev() {
         cursor = cursor.div_ceil(align) * align;
         offsets[m] = cursor;
-        cursor += levels[m].len();
+        cursor += stored_len(m);
     }
 
     let mut out = Vec::with_capacity(cursor);
@@ -134,14 +195,17 @@ pub fn encode(tex: &KtxTexture) -> Result<(Vec<u8>, EncodeReport)> {
     out.extend_from_slice(&0u64.to_le_bytes()); // sgdByteLength
     for m in 0..level_count {
         out.extend_from_slice(&(offsets[m] as u64).to_le_bytes());
-        out.extend_from_slice(&(levels[m].len() as u64).to_le_bytes());
-        out.extend_from_slice(&(raw_levels[m].len() as u64).to_le_bytes());
+        out.extend_from_slice(&(stored_len(m) as u64).to_le_bytes());
+        out.extend_from_slice(&(raw_lens[m] as u64).to_le_bytes());
     }
     out.extend_from_slice(&dfd);
     out.extend_from_slice(&kvd);
     for m in (0..level_count).rev() {
         out.resize(offsets[m], 0);
-        out.extend_from_slice(&levels[m]);
+        match &compressed {
+            Some(c) => out.extend_from_slice(&c[m]),
+            None => encode_texels_into(tex.format, data[m], channels, &mut out, &mut report),
+        }
     }
     Ok((out, report))
 }
@@ -192,30 +256,62 @@ fn lcm(a: usize, b: usize) -> usize {
 /// The bytes of `data` (`format.input_channels()` floats per texel) in `format`, little
 /// endian, counting what had to be clamped (shared with the DDS writer).
 pub(crate) fn encode_texels(format: KtxFormat, data: &[f32], report: &mut EncodeReport) -> Vec<u8> {
-    let mut out = Vec::with_capacity(data.len() / format.input_channels() * format.texel_bytes());
+    encode_texels_from(format, data, format.input_channels(), report)
+}
+
+/// [`encode_texels`] of `channels` floats per texel (3: RGB, alpha 1 where the format
+/// has one).
+fn encode_texels_from(
+    format: KtxFormat,
+    data: &[f32],
+    channels: usize,
+    report: &mut EncodeReport,
+) -> Vec<u8> {
+    let mut out = Vec::with_capacity(data.len() / channels * format.texel_bytes());
+    encode_texels_into(format, data, channels, &mut out, report);
+    out
+}
+
+/// [`encode_texels_from`], appended to `out`.
+fn encode_texels_into(
+    format: KtxFormat,
+    data: &[f32],
+    channels: usize,
+    out: &mut Vec<u8>,
+    report: &mut EncodeReport,
+) {
+    let f32_value = |v: f32, report: &mut EncodeReport| {
+        if v.is_finite() {
+            v
+        } else {
+            report.clamped_high += 1;
+            if v.is_nan() {
+                0.0
+            } else {
+                v.signum() * f32::MAX
+            }
+        }
+    };
+    // The format's channels of each texel: the input's, then alpha 1.
+    let wanted = format.input_channels();
+    let texel = |t: &[f32], c: usize| if c < channels { t[c] } else { 1.0 };
     match format {
         KtxFormat::Rg16f | KtxFormat::Rgba16f => {
-            for &v in data {
-                out.extend_from_slice(&f16_bits(v, report).to_le_bytes());
+            for t in data.chunks_exact(channels) {
+                for c in 0..wanted {
+                    out.extend_from_slice(&f16_bits(texel(t, c), report).to_le_bytes());
+                }
             }
         }
         KtxFormat::Rg32f | KtxFormat::Rgba32f => {
-            for &v in data {
-                let v = if v.is_finite() {
-                    v
-                } else {
-                    report.clamped_high += 1;
-                    if v.is_nan() {
-                        0.0
-                    } else {
-                        v.signum() * f32::MAX
-                    }
-                };
-                out.extend_from_slice(&v.to_le_bytes());
+            for t in data.chunks_exact(channels) {
+                for c in 0..wanted {
+                    out.extend_from_slice(&f32_value(texel(t, c), report).to_le_bytes());
+                }
             }
         }
         KtxFormat::B10g11r11 => {
-            for t in data.chunks_exact(4) {
+            for t in data.chunks_exact(channels) {
                 let [r, g, b] =
                     [t[0], t[1], t[2]].map(|v| unsigned_input(v, format.max_value(), report));
                 let word = encode_small_float(r, 6)
@@ -225,13 +321,12 @@ pub(crate) fn encode_texels(format: KtxFormat, data: &[f32], report: &mut Encode
             }
         }
         KtxFormat::Rgb9e5 => {
-            for t in data.chunks_exact(4) {
+            for t in data.chunks_exact(channels) {
                 let rgb = [t[0], t[1], t[2]].map(|v| unsigned_input(v, format.max_value(), report));
                 out.extend_from_slice(&encode_rgb9e5(rgb).to_le_bytes());
             }
         }
     }
-    out
 }
 
 fn unsigned_input(v: f32, max: f32, report: &mut EncodeReport) -> f32 {

@@ -46,11 +46,28 @@ pub struct SetRecord {
     pub files: Vec<SetFile>,
 }
 
-fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes)
+/// The size and sha256 of a file, read in 1 MiB pieces (no buffer the size of a
+/// face-2048 cube, whose fresh pages cost more than the hashing).
+fn size_and_sha256(path: &Path) -> std::io::Result<(u64, String)> {
+    use std::io::Read;
+    let mut f = std::fs::File::open(path)?;
+    let mut hasher = Sha256::new();
+    let mut buf = vec![0u8; 1 << 20];
+    let mut len = 0u64;
+    loop {
+        let n = f.read(&mut buf)?;
+        if n == 0 {
+            break;
+        }
+        hasher.update(&buf[..n]);
+        len += n as u64;
+    }
+    let hex = hasher
+        .finalize()
         .iter()
         .map(|b| format!("{b:02x}"))
-        .collect()
+        .collect();
+    Ok((len, hex))
 }
 
 /// The record of the set in `dir`, if it has a readable one.
@@ -90,8 +107,8 @@ pub fn is_intact(dir: &Path, record: &SetRecord) -> bool {
     let names: Vec<String> = names.into_iter().filter(|n| n != RECORD).collect();
     names.len() == record.files.len()
         && record.files.iter().all(|f| {
-            std::fs::read(dir.join(&f.name))
-                .is_ok_and(|b| b.len() as u64 == f.bytes && sha256_hex(&b) == f.sha256)
+            size_and_sha256(&dir.join(&f.name))
+                .is_ok_and(|(len, hash)| len == f.bytes && hash == f.sha256)
         })
 }
 
@@ -284,11 +301,12 @@ impl SetWriter {
             .into_par_iter()
             .map(|name| {
                 let path = self.tmp.join(&name);
-                let bytes = std::fs::read(&path).map_err(|err| Error::io(&path, err))?;
+                let (bytes, sha256) =
+                    size_and_sha256(&path).map_err(|err| Error::io(&path, err))?;
                 Ok(SetFile {
                     name,
-                    bytes: bytes.len() as u64,
-                    sha256: sha256_hex(&bytes),
+                    bytes,
+                    sha256,
                 })
             })
             .collect::<Result<Vec<_>>>()?;
