@@ -291,3 +291,99 @@ fn fast_path_matches_the_reference_on_a_sun_and_a_real_probe() {
     iblbake::bake::probe::prepare(&mut studio, std::path::Path::new("studio"), false).unwrap();
     fast_vs_reference("studio", &studio, 32);
 }
+
+/// The mips the plan sums at a smaller face and interpolates (`plan::fast::upsample_from`:
+/// narrow lobes spanning >= 8 texels there), through the backend as the bake calls it,
+/// against the reference at every other texel within 2 lobes of the sun, every 7th texel of
+/// each face's edges and a grid: the interpolation adds at most 0.05 points of
+/// rel-RMSE to the kernel's own error at the full size, on a 50 000-nit sun and on the
+/// sunset probe, and stays within the 1 % bar on the sunset probe.
+#[test]
+fn interpolated_mips_match_the_reference() {
+    use iblbake::backend::cpu::specular::{prefilter_level, source_pyramid};
+    use iblbake::backend::Backend;
+    use iblbake::compare::sampled_error;
+    use iblbake::plan::fast::{FastPlan, Preset};
+    use iblbake::plan::source::split_sun;
+    let sun_dir = glam::DVec3::new(0.3, 0.6, 0.5).normalize();
+    let synthetic = probe_from(256, 128, |d| {
+        if d.dot(sun_dir) > (0.25f64.to_radians()).cos() || d.dot(sun_dir) > 0.9999 {
+            [50_000.0; 3]
+        } else {
+            [
+                0.5 + 0.5 * d.y.max(0.0) as f32,
+                0.7,
+                1.0 + (d.x as f32).max(0.0),
+            ]
+        }
+    });
+    let mut sunset = iblbake::io::read_probe(&crate::util::testdata("blender_sunset.hdr")).unwrap();
+    iblbake::bake::probe::prepare(&mut sunset, std::path::Path::new("sunset"), false).unwrap();
+    let plan = SpecularPlan::new(1024, 16, RoughnessMapping::Linear).unwrap();
+    let fast = FastPlan::new(&plan, Preset::Default);
+    let interpolated: Vec<usize> = (1..plan.levels.len())
+        .filter(|&m| fast.levels[m].upsample_from.is_some())
+        .collect();
+    // At face 1024 the default interpolates mips 1 and 2 (512 from 256, 256 from 64).
+    assert_eq!(interpolated, [1, 2], "{:?}", fast.levels);
+    for (name, probe) in [("sun", &synthetic), ("sunset", &sunset)] {
+        let (sparse, sun) = split_sun(probe, &fast);
+        let brightest = sun.dir[0]
+            .iter()
+            .zip(&sun.dir[1])
+            .zip(&sun.dir[2])
+            .map(|((x, y), z)| glam::DVec3::new(f64::from(*x), f64::from(*y), f64::from(*z)))
+            .next()
+            .unwrap_or(sun_dir);
+        let pyramid = source_pyramid(probe, &sparse, fast.source_size);
+        let backend = Backend::Cpu;
+        let sources = backend.sources(&pyramid, &sun).unwrap();
+        for &m in &interpolated {
+            let level = &plan.levels[m];
+            let n = level.size;
+            let near = (4.0 * level.alpha).cos();
+            let at: Vec<(CubeFace, u32, u32)> = Cubemap::texel_directions(n)
+                .filter(|&(_, i, j, d)| {
+                    (d.dot(brightest) > near && (i + j) % 2 == 0)
+                        || ((i == 0 || j == 0 || i == n - 1 || j == n - 1) && (i + j) % 7 == 0)
+                        || (i % 37 == 0 && j % 37 == 0)
+                })
+                .map(|(f, i, j, _)| (f, i, j))
+                .collect();
+            let dirs: Vec<glam::DVec3> = at
+                .iter()
+                .map(|&(f, i, j)| cube_texel_direction(f, i, j, n))
+                .collect();
+            let want = reference::specular_at(probe, level, &dirs);
+            let got = backend
+                .prefilter_level(&sources, level, &fast.levels[m])
+                .unwrap();
+            let full = prefilter_level(&pyramid, &sun, level, &fast.levels[m]);
+            let e = sampled_error(&got, &at, &want);
+            let e_full = sampled_error(&full, &at, &want);
+            println!(
+                "{name} mip {m} (face {n} from {:?}, {} texels): rel-RMSE {:.4} % (the kernel at face {n}: {:.4} %), p99 {:.3} % ({:.3} %)",
+                fast.levels[m].upsample_from,
+                at.len(),
+                100.0 * e.rel_rmse,
+                100.0 * e_full.rel_rmse,
+                100.0 * e.p99_rel,
+                100.0 * e_full.p99_rel
+            );
+            // The 1 % bar on the real probe; the synthetic one's 1.4 deg sun texels are
+            // summed as points by the kernel itself (2 % at face 512 either way).
+            if name == "sunset" {
+                assert!(
+                    e.rel_rmse <= 0.01 && e.p99_rel <= 0.05,
+                    "{name} mip {m}: {e:?}"
+                );
+            }
+            assert!(
+                e.rel_rmse <= e_full.rel_rmse + 5e-4,
+                "{name} mip {m}: {} against the kernel's {}",
+                e.rel_rmse,
+                e_full.rel_rmse
+            );
+        }
+    }
+}

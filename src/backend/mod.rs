@@ -227,6 +227,24 @@ impl Backend {
         level: &SpecularLevel,
         fast: &FastLevel,
     ) -> Result<Cubemap> {
+        // Where the lobe spans many texels of a smaller face, the kernel runs there and
+        // the mip is interpolated (`plan::fast::upsample_from`), on either backend.
+        if let Some(n) = fast.upsample_from {
+            let coarse = SpecularLevel { size: n, ..*level };
+            return Ok(self
+                .prefilter_kernel(src, &coarse, fast)?
+                .upsample_smooth(level.size));
+        }
+        self.prefilter_kernel(src, level, fast)
+    }
+
+    /// [`Backend::prefilter_level`]'s kernel at the level's own face size.
+    fn prefilter_kernel(
+        &self,
+        src: &Sources<'_>,
+        level: &SpecularLevel,
+        fast: &FastLevel,
+    ) -> Result<Cubemap> {
         match self {
             Backend::Cpu => Ok(cpu::specular::prefilter_level(
                 src.pyramid,

@@ -142,6 +142,44 @@ pub struct FastLevel {
     pub cone_cos: f64,
     /// The cone's radius (radians; >= pi/2 when everything is near).
     pub cone: f64,
+    /// `Some(n)`: the kernel runs at face `n` (smaller than the mip's) and the mip is
+    /// interpolated from it (`Cubemap::upsample_smooth`), where the lobe spans at least
+    /// [`UPSAMPLE_TEXELS_PER_LOBE`] texels of face `n`.
+    pub upsample_from: Option<u32>,
+}
+
+/// Texels of the kernel's face per lobe (2 alpha) from which a mip is summed at a
+/// smaller face and interpolated: the prefiltered radiance varies on the lobe's scale,
+/// so 8 texels across it give the Catmull-Rom spline 0.04 % of a sun's peak (a delta
+/// source's GGX lobe, 1-D, every sub-texel offset), while each halving of the face
+/// quarters the mip's kernel sums. The output size no longer sets a narrow lobe's cost.
+pub const UPSAMPLE_TEXELS_PER_LOBE: f64 = 8.0;
+
+/// The smallest face a kernel runs at before its mip is interpolated.
+pub const MIN_UPSAMPLE_FROM: u32 = 16;
+
+/// The roughest GGX alpha whose mips are interpolated: the prefiltered radiance has a
+/// kink where a bright source crosses R's horizon (the max(n.l, 0) cut), of height
+/// D(45 deg) / D(0) ~ alpha^4 / 0.25 of the lobe's peak; at alpha <= 1/8 it is below
+/// 1e-3, so the function is smooth where it matters. Rougher mips are small anyway.
+/// (At alpha 0.56, face 32 from 16, a 50 000-nit sun's p99 was 3.5 %.)
+pub const MAX_UPSAMPLE_ALPHA: f64 = 0.125;
+
+/// The face a mip of face `size`, GGX `alpha`, is summed at, if smaller.
+#[must_use]
+pub fn upsample_from(size: u32, alpha: f64) -> Option<u32> {
+    if alpha > MAX_UPSAMPLE_ALPHA {
+        return None;
+    }
+    let lobe = 2.0 * alpha.max(1e-4);
+    let mut n = size;
+    // A cube texel spans ~ (pi/2) / n radians (its largest, at the face centre).
+    while n / 2 >= MIN_UPSAMPLE_FROM
+        && lobe >= UPSAMPLE_TEXELS_PER_LOBE * std::f64::consts::FRAC_PI_2 / f64::from(n / 2)
+    {
+        n /= 2;
+    }
+    (n < size).then_some(n)
 }
 
 /// The smallest source face any level sums.
@@ -380,6 +418,7 @@ impl FastPlan {
             far_size: self.irradiance_source,
             cone_cos: -1.0,
             cone: std::f64::consts::PI,
+            upsample_from: None,
         }
     }
 
@@ -437,6 +476,7 @@ impl FastPlan {
                     far_size: far,
                     cone_cos,
                     cone,
+                    upsample_from: upsample_from(l.size, l.alpha),
                 }
             })
             .collect();
@@ -480,6 +520,7 @@ mod tests {
             far_size: 16,
             cone_cos: 0.4f64.cos(),
             cone: 0.4,
+            upsample_from: None,
         };
         let out = 64;
         let runs = level.tile_runs(out, &sizes);
