@@ -255,7 +255,7 @@ pub enum Command {
         /// The presets only (no sweep).
         #[arg(long)]
         quick: bool,
-        /// Skip the scaling series (face 64..1024, probe 1024x512..8192x4096).
+        /// Skip the scaling series (face 64..2048, probe 1024x512..8192x4096).
         #[arg(long)]
         no_scaling: bool,
         /// Another iblbake binary to time side by side with this one (as processes).

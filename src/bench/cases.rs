@@ -22,7 +22,7 @@ pub struct BenchConfig {
     pub runs: usize,
     /// Presets only.
     pub quick: bool,
-    /// Also the scaling series (face 64..1024, probe 1024x512..8192x4096).
+    /// Also the scaling series (face 64..2048, probe 1024x512..8192x4096).
     pub scaling: bool,
     /// Another `iblbake` binary, timed side by side with this one as processes.
     pub baseline: Option<PathBuf>,
@@ -130,7 +130,7 @@ pub fn cases(cfg: &BenchConfig) -> Result<Vec<Case>> {
                 CaseRole::Sweep,
             ));
             if cfg.scaling && out.iter().filter(|c| c.role == CaseRole::ScaleFace).count() == 0 {
-                for face in [64, 128, 512, 1024] {
+                for face in [64, 128, 512, 1024, 2048] {
                     out.push(case(
                         target.clone(),
                         file.clone(),

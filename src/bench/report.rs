@@ -167,6 +167,31 @@ fn stage_cell(r: &Row, key: &str) -> String {
     r.stages.get(key).map_or("-".into(), |v| format!("{v:.3}"))
 }
 
+/// The CPU default rows of one scaling series, smallest first: the face series also
+/// takes the sweep's default on its probe (its face-256 point).
+fn scaling_rows(report: &BenchReport, role: CaseRole) -> Vec<&Row> {
+    let face_source = report
+        .rows
+        .iter()
+        .find(|x| x.case.role == CaseRole::ScaleFace)
+        .map(|x| &x.case.source);
+    let mut rows: Vec<&Row> = report
+        .rows
+        .iter()
+        .filter(|r| r.backend == "cpu")
+        .filter(|r| {
+            r.case.role == role
+                || (role == CaseRole::ScaleFace
+                    && r.case.role == CaseRole::Sweep
+                    && r.point.preset == Some(Preset::Default)
+                    && r.case.width == TARGET_WIDTH
+                    && Some(&r.case.source) == face_source)
+        })
+        .collect();
+    rows.sort_by_key(|r| (r.case.face, r.case.width));
+    rows
+}
+
 /// summary.md.
 #[must_use]
 pub fn summary(cfg: &BenchConfig, report: &BenchReport) -> String {
@@ -265,22 +290,11 @@ pub fn summary(cfg: &BenchConfig, report: &BenchReport) -> String {
             e.map_or("-".into(), |e| format!("{:.1e}", e.sh9_rel)),
         );
     }
-    let scaling: Vec<&Row> = report
-        .rows
-        .iter()
-        .filter(|r| {
-            r.case.role != CaseRole::Sweep
-                || (r.point.preset == Some(Preset::Default) && r.backend == "cpu")
-        })
-        .collect();
-    // The face series' probe: its 256 row is the sweep's default on the same probe.
-    let face_source = report
-        .rows
-        .iter()
-        .find(|x| x.case.role == CaseRole::ScaleFace)
-        .map(|x| &x.case.source);
     if report.rows.iter().any(|r| r.case.role != CaseRole::Sweep) {
-        let _ = writeln!(s, "\n## Scaling, default preset\n");
+        let _ = writeln!(
+            s,
+            "\n## Scaling, default preset (scaling.png, scaling.svg: log-log)\n"
+        );
         for (title, role, key) in [
             ("Face size (probe 2048x1024)", CaseRole::ScaleFace, "face"),
             ("Probe size (face 256)", CaseRole::ScaleProbe, "probe"),
@@ -288,17 +302,7 @@ pub fn summary(cfg: &BenchConfig, report: &BenchReport) -> String {
             let _ = writeln!(s, "{title}:\n");
             let _ = writeln!(s, "| {key} | total | decode | level0+pyramid | mip1 | rest | worst specular rel-RMSE |");
             let _ = writeln!(s, "|---|---|---|---|---|---|---|");
-            let mut rows: Vec<&&Row> = scaling
-                .iter()
-                .filter(|r| {
-                    r.case.role == role
-                        || (role == CaseRole::ScaleFace
-                            && r.case.role == CaseRole::Sweep
-                            && r.case.width == TARGET_WIDTH
-                            && Some(&r.case.source) == face_source)
-                })
-                .collect();
-            rows.sort_by_key(|r| (r.case.face, r.case.width));
+            let rows = scaling_rows(report, role);
             for r in rows {
                 let g = |k: &str| r.stages.get(k).copied().unwrap_or(0.0);
                 let rest = r.total - g("decode") - g("level0+pyramid") - g("mip1");
@@ -411,5 +415,31 @@ pub fn write_report(cfg: &BenchConfig, report: &BenchReport) -> Result<()> {
     let (png, svg) = crate::bench::plot::render(&plot, &title)?;
     write_atomic(&cfg.out.join("plot.png"), &png)?;
     write_atomic(&cfg.out.join("plot.svg"), svg.as_bytes())?;
+    if report.rows.iter().any(|r| r.case.role != CaseRole::Sweep) {
+        let series = |name: &str, role, texels: fn(&Row) -> f64| crate::bench::plot::Series {
+            name: name.into(),
+            points: scaling_rows(report, role)
+                .iter()
+                .map(|r| (texels(r), r.total))
+                .collect(),
+        };
+        let (png, svg) = crate::bench::plot::render_scaling(
+            &[
+                series(
+                    "face 64..2048 (2048x1024 probe): cube texels",
+                    CaseRole::ScaleFace,
+                    |r| 6.0 * f64::from(r.case.face).powi(2),
+                ),
+                series(
+                    "probe 1024x512..8192x4096 (face 256): probe texels",
+                    CaseRole::ScaleProbe,
+                    |r| f64::from(r.case.width) * f64::from(r.case.height),
+                ),
+            ],
+            &format!("iblbake: whole default bake against size ({machine})"),
+        )?;
+        write_atomic(&cfg.out.join("scaling.png"), &png)?;
+        write_atomic(&cfg.out.join("scaling.svg"), svg.as_bytes())?;
+    }
     Ok(())
 }
