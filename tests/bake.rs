@@ -12,12 +12,7 @@ fn probe_from(w: u32, h: u32, f: impl Fn(glam::DVec3) -> [f32; 3]) -> Equirect {
         .flat_map(|y| (0..w).map(move |x| (x, y)))
         .map(|(x, y)| f(equirect_texel_direction(x, y, w, h)))
         .collect();
-    Equirect {
-        width: w,
-        height: h,
-        source_channels: 3,
-        texels,
-    }
+    Equirect::from_f32(w, h, 3, texels)
 }
 
 fn octant(d: glam::DVec3) -> usize {
@@ -103,7 +98,7 @@ fn irradiance_conserves_energy_and_level_0_too() {
     for y in 0..probe.height {
         let dw = equirect_texel_solid_angle(y, probe.width, probe.height);
         for x in 0..probe.width {
-            let t = probe.texels[(y * probe.width + x) as usize];
+            let t = probe.texel((y * probe.width + x) as usize);
             for c in 0..3 {
                 probe_e[c] += f64::from(t[c]) * dw;
             }

@@ -77,7 +77,7 @@ fn mirrored_probe(to: &Path) {
     let p = iblbake::io::decode_probe(&src, &std::fs::read(&src).unwrap()).unwrap();
     let w = p.width as usize;
     write_probe(to, w, p.height as usize, |x, y| {
-        p.texels[y * w + (3 * w / 2 - 1 - x) % w]
+        p.texel(y * w + (3 * w / 2 - 1 - x) % w)
     });
 }
 

@@ -89,7 +89,7 @@ fn reference(probe: &Equirect, top: &Cubemap, size: u32, r: f64) -> Cubemap {
             (
                 equirect_texel_direction(x, y, w, h),
                 equirect_texel_solid_angle(y, w, h),
-                probe.texels[(y * w + x) as usize].map(f64::from),
+                probe.texel((y * w + x) as usize).map(f64::from),
             )
         })
         .collect();
@@ -180,7 +180,7 @@ fn small_real_probe() -> Equirect {
             for yy in y * fy..(y + 1) * fy {
                 let dw = equirect_texel_solid_angle(yy, p.width, p.height);
                 for xx in x * fx..(x + 1) * fx {
-                    let t = p.texels[(yy * p.width + xx) as usize];
+                    let t = p.texel((yy * p.width + xx) as usize);
                     for c in 0..3 {
                         acc[c] += dw * f64::from(t[c]);
                     }
@@ -190,12 +190,7 @@ fn small_real_probe() -> Equirect {
             texels[(y * w + x) as usize] = acc.map(|v| (v / wsum) as f32);
         }
     }
-    Equirect {
-        width: w,
-        height: h,
-        source_channels: 3,
-        texels,
-    }
+    Equirect::from_f32(w, h, 3, texels)
 }
 
 macro_rules! charlie_test {

@@ -17,6 +17,7 @@
 //! test (to go on past one).
 
 use crate::util;
+use iblbake::texture::equirect::ProbeTexels;
 use iblbake::Error;
 use std::panic::AssertUnwindSafe;
 use std::path::{Path, PathBuf};
@@ -279,7 +280,7 @@ fn check_case(path: &Path, what: &str, tally: &mut Tally) -> Option<String> {
         Err(_) => problems.push("panicked".into()),
         Ok(Ok(probe)) => {
             tally.ok += 1;
-            let out = probe.texels.len() as u64 * 12;
+            let out = probe.storage_bytes();
             let bound = OK_FACTOR * (len + out) + SLACK;
             if peak > tally.worst_ok_peak.0 {
                 tally.worst_ok_peak = (peak, len, what.to_string());
@@ -290,7 +291,7 @@ fn check_case(path: &Path, what: &str, tally: &mut Tally) -> Option<String> {
                     probe.width, probe.height
                 ));
             }
-            if probe.texels.len() != probe.width as usize * probe.height as usize {
+            if probe.len() != probe.width as usize * probe.height as usize {
                 problems.push("texel count differs from width x height".into());
             }
         }
@@ -917,13 +918,17 @@ fn exr_rows_in_any_order_decode_in_place() {
                 for y in 0..h {
                     for x in 0..w {
                         assert_eq!(
-                            probe.texels[y * w + x],
+                            probe.texel(y * w + x),
                             value(x, y),
                             "{order:?} {blocks:?} {compression:?} at ({x}, {y})"
                         );
                     }
                 }
-                assert_eq!(probe.texels.capacity(), w * h, "output sized exactly");
+                let capacity = match probe.storage() {
+                    ProbeTexels::F32(v) => v.capacity(),
+                    other => panic!("f32 channels decode to f32 storage, not {other:?}"),
+                };
+                assert_eq!(capacity, w * h, "output sized exactly");
             }
         }
     }

@@ -58,15 +58,15 @@ macro_rules! backend_test {
 }
 
 pub(crate) fn probe_from(w: u32, h: u32, f: impl Fn(glam::DVec3) -> [f32; 3]) -> Equirect {
-    Equirect {
-        width: w,
-        height: h,
-        source_channels: 3,
-        texels: (0..h)
+    Equirect::from_f32(
+        w,
+        h,
+        3,
+        (0..h)
             .flat_map(|y| (0..w).map(move |x| (x, y)))
             .map(|(x, y)| f(equirect_texel_direction(x, y, w, h)))
             .collect(),
-    }
+    )
 }
 
 /// Every fast-path product (specular mips >= 1, then the irradiance) on one backend.

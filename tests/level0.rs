@@ -119,7 +119,7 @@ fn exact_texel(probe: &Equirect, face: CubeFace, i: u32, j: u32, n: u32) -> f64 
                     );
                     let len = z1.min(zd) - z0.max(zc);
                     if len > 0.0 {
-                        num += wt * len * f64::from(probe.texels[(y * w + x) as usize][0]);
+                        num += wt * len * f64::from(probe.texel((y * w + x) as usize)[0]);
                     }
                 }
             }
@@ -162,11 +162,11 @@ fn level0_of_a_one_texel_sun_matches_the_exact_integral() {
     let (w, h, n) = (256u32, 128u32, 64u32);
     let sun = (77u32, 40u32);
     let l = 1.0e6f32;
-    let probe = Equirect {
-        width: w,
-        height: h,
-        source_channels: 3,
-        texels: (0..w * h)
+    let probe = Equirect::from_f32(
+        w,
+        h,
+        3,
+        (0..w * h)
             .map(|k| {
                 if (k % w, k / w) == sun {
                     [l; 3]
@@ -175,7 +175,7 @@ fn level0_of_a_one_texel_sun_matches_the_exact_integral() {
                 }
             })
             .collect(),
-    };
+    );
     let mask = sparse_mask(&probe, n);
     assert!(
         mask[(sun.1 * w + sun.0) as usize],
@@ -236,11 +236,11 @@ fn level0_of_a_bright_disc_is_exact_on_every_texel_near_it() {
 fn bright_disc(sun: DVec3) {
     let (w, h, n) = (1024u32, 512u32, 256u32);
     let cos_r = (0.25f64.to_radians()).cos();
-    let probe = Equirect {
-        width: w,
-        height: h,
-        source_channels: 3,
-        texels: (0..w * h)
+    let probe = Equirect::from_f32(
+        w,
+        h,
+        3,
+        (0..w * h)
             .map(|k| {
                 let d = equirect_texel_direction(k % w, k / w, w, h);
                 if d.dot(sun) > cos_r {
@@ -250,7 +250,7 @@ fn bright_disc(sun: DVec3) {
                 }
             })
             .collect(),
-    };
+    );
     let (got, coarse) = level0_both(&probe, n);
     let (face, ci, cj) = iblbake::math::direction::direction_to_cube_texel(sun, n);
     let (mut se, mut se_coarse, mut sw, mut count) = (0.0f64, 0.0f64, 0.0f64, 0);

@@ -66,7 +66,7 @@ fn compare(
         .chunks_exact(4)
         .map(|b| f32::from_le_bytes(b.try_into().unwrap()))
         .collect();
-    let ours: Vec<f32> = probe.texels.iter().flatten().copied().collect();
+    let ours: Vec<f32> = probe.iter().flatten().collect();
     assert_eq!(ours.len(), theirs.len());
     let mut differing = 0;
     let mut worst_steps = 0.0f64;

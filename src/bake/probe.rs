@@ -38,38 +38,17 @@ pub fn prepare(probe: &mut Equirect, path: &Path, sanitize: bool) -> Result<Prob
         )));
     }
     let mut report = ProbeReport::default();
-    let non_finite = probe
-        .texels
-        .iter()
-        .enumerate()
-        .filter(|(_, t)| t.iter().any(|c| !c.is_finite()));
-    let (count, first) = non_finite.fold((0u64, None), |(n, f), (i, _)| (n + 1, f.or(Some(i))));
+    let (count, first) = probe.non_finite();
     if let Some(first) = first {
         if !sanitize {
             let (x, y) = (first as u32 % w, first as u32 / w);
             return Err(bad(format!(
                 "{count} texels hold NaN or Inf (first at x={x}, y={y}: {:?}); pass --sanitize to replace them (NaN and -Inf by 0, +Inf by the largest finite value)",
-                probe.texels[first]
+                probe.texel(first)
             )));
         }
-        let max_finite = probe
-            .texels
-            .iter()
-            .flatten()
-            .filter(|c| c.is_finite())
-            .fold(0.0f32, |m, &c| m.max(c));
-        for c in probe.texels.iter_mut().flatten() {
-            if !c.is_finite() {
-                report.non_finite_replaced += 1;
-                *c = if *c == f32::INFINITY { max_finite } else { 0.0 };
-            }
-        }
+        report.non_finite_replaced = probe.sanitize();
     }
-    for c in probe.texels.iter_mut().flatten() {
-        if *c < 0.0 {
-            report.negatives_clamped += 1;
-            *c = 0.0;
-        }
-    }
+    report.negatives_clamped = probe.clamp_negatives();
     Ok(report)
 }

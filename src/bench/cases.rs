@@ -85,15 +85,10 @@ fn upsampled(src: &Path, probe: &Equirect, factor: u32, dir: &Path) -> Result<Pa
     let texels = (0..w * h)
         .map(|k| {
             let (x, y) = (k % w / factor, k / w / factor);
-            probe.texels[(y * probe.width + x) as usize]
+            probe.texel((y * probe.width + x) as usize)
         })
         .collect();
-    let up = Equirect {
-        width: w,
-        height: h,
-        source_channels: 3,
-        texels,
-    };
+    let up = Equirect::from_f32(w, h, 3, texels);
     write_atomic(&path, &crate::io::exr::encode_rgb(&up)?)?;
     Ok(path)
 }

@@ -5,6 +5,7 @@
 use super::limits::{self, EXR_REASON_CHARS};
 use crate::texture::Equirect;
 use crate::Result;
+use half::f16;
 use std::collections::BTreeMap;
 use std::io::Cursor;
 use std::path::Path;
@@ -71,13 +72,26 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Equirect> {
             .rgba_channels(
                 |size, channels| {
                     let has_alpha = channels.3.is_some();
+                    let (r, g, b) = (&channels.0, &channels.1, &channels.2);
+                    // f16 colour is kept as f16: every f16 is exact in f32 and back.
+                    let half = [r, g, b].iter().all(|c| c.sample_type == SampleType::F16);
+                    let (w, h) = (size.width(), size.height());
                     (
-                        Rows::new(size.width(), size.height()),
+                        if half {
+                            AnyRows::Half(Rows::new(w, h))
+                        } else {
+                            AnyRows::F32(Rows::new(w, h))
+                        },
                         if has_alpha { 4u8 } else { 3u8 },
                     )
                 },
-                |(rows, _), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
-                    rows.set(pos.x(), pos.y(), [r, g, b]);
+                |(rows, _), pos, (r, g, b, _a): (f32, f32, f32, f32)| match rows {
+                    AnyRows::Half(rows) => rows.set(
+                        pos.x(),
+                        pos.y(),
+                        [f16::from_f32(r), f16::from_f32(g), f16::from_f32(b)],
+                    ),
+                    AnyRows::F32(rows) => rows.set(pos.x(), pos.y(), [r, g, b]),
                 },
             )
             .first_valid_layer()
@@ -109,11 +123,9 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Equirect> {
     let (Ok(width), Ok(height)) = (width, height) else {
         return Err(err("image too large".into()));
     };
-    Ok(Equirect {
-        width,
-        height,
-        source_channels: channels,
-        texels: rows.finish(),
+    Ok(match rows {
+        AnyRows::Half(rows) => Equirect::from_f16(width, height, channels, rows.finish()),
+        AnyRows::F32(rows) => Equirect::from_f32(width, height, channels, rows.finish()),
     })
 }
 
@@ -180,20 +192,27 @@ fn check_layer(
     Ok(())
 }
 
+/// The decoded texels in the precision of the file's R, G and B channels: f16 when all
+/// three are f16, else f32.
+enum AnyRows {
+    Half(Rows<[f16; 3]>),
+    F32(Rows<[f32; 3]>),
+}
+
 /// Decoded texels, allocated a row at a time as blocks arrive: rows 0..n contiguous in
 /// `dense` (already the output's layout) and rows that arrive ahead of them (decreasing
 /// or random line order) apart until the rows before them are in. So memory follows
 /// the pixel data present, not the header's size, and an in-order file is never copied.
-struct Rows {
+struct Rows<T> {
     width: usize,
     height: usize,
     /// Rows `0..done`, row-major.
-    dense: Vec<[f32; 3]>,
+    dense: Vec<T>,
     done: usize,
-    ahead: BTreeMap<usize, Vec<[f32; 3]>>,
+    ahead: BTreeMap<usize, Vec<T>>,
 }
 
-impl Rows {
+impl<T: Copy + Default> Rows<T> {
     fn new(width: usize, height: usize) -> Self {
         Rows {
             width,
@@ -204,13 +223,13 @@ impl Rows {
         }
     }
 
-    fn set(&mut self, x: usize, y: usize, v: [f32; 3]) {
+    fn set(&mut self, x: usize, y: usize, v: T) {
         if y >= self.done {
             if y == self.done {
                 self.push_row(None);
             } else {
                 let w = self.width;
-                self.ahead.entry(y).or_insert_with(|| vec![[0.0; 3]; w])[x] = v;
+                self.ahead.entry(y).or_insert_with(|| vec![T::default(); w])[x] = v;
                 return;
             }
         }
@@ -218,7 +237,7 @@ impl Rows {
     }
 
     /// Appends row `done` (`row`, or zeros) and every row after it already decoded.
-    fn push_row(&mut self, row: Option<Vec<[f32; 3]>>) {
+    fn push_row(&mut self, row: Option<Vec<T>>) {
         let (w, total) = (self.width, self.width * self.height);
         let mut row = row;
         loop {
@@ -229,7 +248,7 @@ impl Rows {
             }
             match row.take() {
                 Some(r) => self.dense.extend_from_slice(&r),
-                None => self.dense.resize(len + w, [0.0; 3]),
+                None => self.dense.resize(len + w, T::default()),
             }
             self.done += 1;
             match self.ahead.remove(&self.done) {
@@ -240,7 +259,7 @@ impl Rows {
     }
 
     /// The texels, row 0 first; rows no block covered are zero.
-    fn finish(mut self) -> Vec<[f32; 3]> {
+    fn finish(mut self) -> Vec<T> {
         while self.done < self.height {
             let row = self.ahead.remove(&self.done);
             self.push_row(row);
@@ -334,7 +353,7 @@ fn sorted_header(mut bytes: Vec<u8>) -> Result<Vec<u8>> {
 pub fn encode_rgb(probe: &Equirect) -> Result<Vec<u8>> {
     use exr::prelude::*;
     let (w, h) = (probe.width as usize, probe.height as usize);
-    let plane = |c: usize| -> Vec<f32> { probe.texels.iter().map(|t| t[c]).collect() };
+    let plane = |c: usize| -> Vec<f32> { probe.iter().map(|t| t[c]).collect() };
     let channels = AnyChannels::sort(smallvec::smallvec![
         AnyChannel::new("R", FlatSamples::F32(plane(0))),
         AnyChannel::new("G", FlatSamples::F32(plane(1))),
@@ -352,4 +371,84 @@ pub fn encode_rgb(probe: &Equirect) -> Result<Vec<u8>> {
         .to_buffered(&mut out)
         .map_err(|e| crate::Error::encode(FORMAT, e.to_string()))?;
     Ok(out.into_inner())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::texture::equirect::ProbeTexels;
+    use exr::prelude::*;
+
+    /// An uncompressed RGB EXR of `w` x `h` with the given channel planes.
+    fn write(w: usize, h: usize, channels: [FlatSamples; 3]) -> Vec<u8> {
+        let [r, g, b] = channels;
+        let channels = AnyChannels::sort(smallvec::smallvec![
+            AnyChannel::new("R", r),
+            AnyChannel::new("G", g),
+            AnyChannel::new("B", b),
+        ]);
+        let layer = Layer::new(
+            (w, h),
+            LayerAttributes::default(),
+            Encoding::UNCOMPRESSED,
+            channels,
+        );
+        let mut out = Cursor::new(Vec::new());
+        Image::from_layer(layer)
+            .write()
+            .to_buffered(&mut out)
+            .unwrap();
+        out.into_inner()
+    }
+
+    #[test]
+    fn f16_colour_is_kept_as_f16_bit_for_bit() {
+        // Every f16 bit pattern but NaNs, one per texel, in each channel (shifted).
+        let halves: Vec<f16> = (0..=u16::MAX)
+            .map(f16::from_bits)
+            .filter(|h| !h.is_nan())
+            .collect();
+        let n = halves.len();
+        let (w, h) = (n / 4, 4);
+        let plane =
+            |shift: usize| -> Vec<f16> { (0..w * h).map(|k| halves[(k + shift) % n]).collect() };
+        let planes = [plane(0), plane(1), plane(2)];
+        let bytes = write(w, h, planes.clone().map(FlatSamples::F16));
+        let probe = decode(Path::new("t.exr"), &bytes).unwrap();
+        let ProbeTexels::Half(stored) = probe.storage() else {
+            panic!(
+                "f16 channels kept as {:?}",
+                probe.storage().bytes_per_texel()
+            );
+        };
+        assert_eq!(probe.storage_bytes(), 6 * (w * h) as u64);
+        for (k, t) in stored.iter().enumerate() {
+            for c in 0..3 {
+                assert_eq!(
+                    t[c].to_bits(),
+                    planes[c][k].to_bits(),
+                    "texel {k} channel {c}"
+                );
+                assert_eq!(probe.texel(k)[c].to_bits(), planes[c][k].to_f32().to_bits());
+            }
+        }
+    }
+
+    #[test]
+    fn mixed_precision_colour_is_kept_as_f32() {
+        let (w, h) = (8, 4);
+        let big = 1.0e6f32; // beyond f16
+        let bytes = write(
+            w,
+            h,
+            [
+                FlatSamples::F16(vec![f16::from_f32(0.5); w * h]),
+                FlatSamples::F16(vec![f16::ONE; w * h]),
+                FlatSamples::F32(vec![big; w * h]),
+            ],
+        );
+        let probe = decode(Path::new("t.exr"), &bytes).unwrap();
+        assert!(matches!(probe.storage(), ProbeTexels::F32(_)));
+        assert_eq!(probe.texel(5), [0.5, 1.0, big]);
+    }
 }

@@ -75,21 +75,17 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Equirect> {
             }
         }
     }
-    // Pass 2: the same scanlines, kept.
-    let mut texels = Vec::with_capacity(w * h);
+    // Pass 2: the same scanlines, kept as RGBE bytes (decoded to f32 on access,
+    // `texture::equirect::rgbe_texel`, bit for bit as `rgbe_to_f32`).
+    drop(scan);
+    let mut texels = vec![[0u8; 4]; w * h];
     let mut pos = data;
-    for y in 0..height {
-        let (next, _) = read_scanline(bytes, pos, &mut scan)
+    for (y, row) in texels.chunks_exact_mut(w).enumerate() {
+        let (next, _) = read_scanline(bytes, pos, row)
             .map_err(|(at, why)| err(format!("scanline {y} (byte {at}): {why}")))?;
         pos = next;
-        texels.extend(scan.iter().map(|&p| rgbe_to_f32(p)));
     }
-    Ok(Equirect {
-        width,
-        height,
-        source_channels: 3,
-        texels,
-    })
+    Ok(Equirect::from_rgbe(width, height, texels))
 }
 
 /// The header: magic, variables (only FORMAT is checked), a blank line, and the
@@ -261,7 +257,8 @@ mod tests {
         b.extend_from_slice(&[128, 64, 0, 129, 1, 2, 3, 0]);
         let img = decode(Path::new("t.hdr"), &b).unwrap();
         // 128 * 2^(129-136) = 1.0, 64 * 2^-7 = 0.5; e = 0 is black.
-        assert_eq!(img.texels, vec![[1.0, 0.5, 0.0], [0.0, 0.0, 0.0]]);
+        assert_eq!(img.to_f32_vec(), vec![[1.0, 0.5, 0.0], [0.0, 0.0, 0.0]]);
+        assert_eq!(img.storage_bytes(), 8, "kept as RGBE");
     }
 
     #[test]
@@ -278,7 +275,7 @@ mod tests {
             }
         }
         let img = decode(Path::new("t.hdr"), &b).unwrap();
-        assert_eq!(img.texels[3], [30.0 / 128.0, 31.0 / 128.0, 32.0 / 128.0]);
+        assert_eq!(img.texel(3), [30.0 / 128.0, 31.0 / 128.0, 32.0 / 128.0]);
     }
 
     #[test]
@@ -295,5 +292,22 @@ mod tests {
         let mut b = header(16, 1);
         b.extend_from_slice(&[2, 2, 0, 16, 200, 1]); // run longer than the line
         assert!(decode(Path::new("x.hdr"), &b).is_err());
+    }
+
+    #[test]
+    fn rgbe_storage_decodes_as_rgbe_to_f32() {
+        // Every exponent, with mantissas covering every byte value per channel.
+        let mantissas = (0..=255u8).map(|m| [m, m.wrapping_mul(37), 255 - m]);
+        let rgbe: Vec<[u8; 4]> = (0..=255u8)
+            .flat_map(|e| mantissas.clone().map(move |m| [m[0], m[1], m[2], e]))
+            .collect();
+        let n = rgbe.len() as u32;
+        let p = Equirect::from_rgbe(n, 1, rgbe.clone());
+        let bits = |t: [f32; 3]| t.map(f32::to_bits);
+        for (k, (&q, t)) in rgbe.iter().zip(p.iter()).enumerate() {
+            let want = bits(rgbe_to_f32(q));
+            assert_eq!(bits(p.texel(k)), want, "{q:?}");
+            assert_eq!(bits(t), want, "{q:?}");
+        }
     }
 }

@@ -177,18 +177,17 @@ fn merge_2x2(c: &Cubemap) -> Cubemap {
 #[must_use]
 pub fn split_sun(probe: &Equirect, plan: &FastPlan) -> (Vec<bool>, SourceSet) {
     let (w, h) = (probe.width, probe.height);
-    let lum = |t: &[f32; 3]| (0..3).map(|c| LUMINANCE[c] * f64::from(t[c])).sum::<f64>();
+    let lum = |t: [f32; 3]| (0..3).map(|c| LUMINANCE[c] * f64::from(t[c])).sum::<f64>();
     let mut mean = 0.0;
     for y in 0..h {
         let dw = equirect_texel_solid_angle(y, w, h);
         for x in 0..w {
-            mean += lum(&probe.texels[(y * w + x) as usize]) * dw;
+            mean += lum(probe.texel((y * w + x) as usize)) * dw;
         }
     }
     mean /= 4.0 * std::f64::consts::PI;
     let threshold = plan.sun_ratio * mean;
     let mut bright: Vec<(f64, usize)> = probe
-        .texels
         .iter()
         .enumerate()
         .map(|(k, t)| (lum(t), k))
@@ -197,14 +196,14 @@ pub fn split_sun(probe: &Equirect, plan: &FastPlan) -> (Vec<bool>, SourceSet) {
     // Brightest first; ties by index, so the set never depends on sort stability.
     bright.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     bright.truncate(plan.max_sun_texels);
-    let mut mask = vec![false; probe.texels.len()];
+    let mut mask = vec![false; probe.len()];
     let mut sun = SourceSet::default();
     for &(_, k) in &bright {
         let (x, y) = (k as u32 % w, k as u32 / w);
         mask[k] = true;
         sun.push(
             equirect_texel_direction(x, y, w, h),
-            probe.texels[k].map(f64::from),
+            probe.texel(k).map(f64::from),
             equirect_texel_solid_angle(y, w, h),
         );
     }

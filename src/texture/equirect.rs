@@ -3,11 +3,17 @@
 use crate::math::direction::equirect_texel_direction;
 use crate::math::solid_angle::equirect_texel_solid_angle;
 use glam::DVec3;
+use half::f16;
 
-/// An equirect probe of linear radiance, RGB, texel (x, y) at `texels[y * width + x]`,
+/// An equirect probe of linear radiance, RGB, texel (x, y) at index `y * width + x`,
 /// row 0 the top (+Y). Values are as decoded: they may hold negatives, NaN or Inf until
-/// [`Equirect::sanitize`] or the bake's validation has dealt with them.
-#[derive(Clone, Debug, PartialEq)]
+/// [`Equirect::sanitize`] and [`Equirect::clamp_negatives`] (the bake's validation)
+/// have dealt with them.
+///
+/// The texels are kept as the file held them ([`ProbeTexels`]): RGBE bytes (4 B per
+/// texel), f16 (6 B) or f32 (12 B), and decoded to f32 on access ([`Equirect::texel`]),
+/// losslessly, so a 16384 x 8192 Radiance probe holds 537 MB instead of 1.6 GB.
+#[derive(Clone, Debug)]
 pub struct Equirect {
     /// Texels per row.
     pub width: u32,
@@ -16,7 +22,149 @@ pub struct Equirect {
     /// Channels the file held (3 for RGB, 4 for RGBA; alpha is dropped on decode).
     pub source_channels: u8,
     /// Radiance per texel (cd/m^2, or whatever unit the probe uses), RGB.
-    pub texels: Vec<[f32; 3]>,
+    texels: ProbeTexels,
+}
+
+/// The storage of a probe's texels, in the file's own precision (every kind decodes to
+/// f32 exactly as the decoders always produced).
+#[derive(Clone, Debug)]
+pub enum ProbeTexels {
+    /// Radiance RGBE bytes (r, g, b, e): c * 2^(e - 136), e = 0 black (`io::hdr`).
+    Rgbe(Vec<[u8; 4]>),
+    /// OpenEXR f16 R, G, B.
+    Half(Vec<[f16; 3]>),
+    /// f32 R, G, B (f32 EXR, synthetic probes).
+    F32(Vec<[f32; 3]>),
+}
+
+impl ProbeTexels {
+    /// Bytes per texel of this storage.
+    #[must_use]
+    pub fn bytes_per_texel(&self) -> u64 {
+        match self {
+            ProbeTexels::Rgbe(_) => 4,
+            ProbeTexels::Half(_) => 6,
+            ProbeTexels::F32(_) => 12,
+        }
+    }
+
+    fn len(&self) -> usize {
+        match self {
+            ProbeTexels::Rgbe(v) => v.len(),
+            ProbeTexels::Half(v) => v.len(),
+            ProbeTexels::F32(v) => v.len(),
+        }
+    }
+}
+
+/// 2^(e - 136) for each RGBE exponent e, 0 for e = 0 (black): the factor of Ward's
+/// convention (`io::hdr::rgbe_to_f32`). Every entry is a power of two, exact in f32
+/// (e < 10 a denormal), so c * RGBE_SCALE[e] is the very product that function forms.
+pub static RGBE_SCALE: [f32; 256] = rgbe_scale_table();
+
+const fn rgbe_scale_table() -> [f32; 256] {
+    let mut t = [0.0f32; 256];
+    let mut e = 1;
+    while e < 256 {
+        // 2^(e - 136): biased exponent e - 9 when normal (e >= 10); below, the denormal
+        // with the single mantissa bit 2^(e - 136 + 149).
+        t[e] = if e >= 10 {
+            f32::from_bits(((e - 9) as u32) << 23)
+        } else {
+            f32::from_bits(1u32 << (e + 13))
+        };
+        e += 1;
+    }
+    t
+}
+
+/// One RGBE texel as f32 (the table form of `io::hdr::rgbe_to_f32`).
+#[inline]
+#[must_use]
+pub fn rgbe_texel(p: [u8; 4]) -> [f32; 3] {
+    let f = RGBE_SCALE[usize::from(p[3])];
+    [
+        f32::from(p[0]) * f,
+        f32::from(p[1]) * f,
+        f32::from(p[2]) * f,
+    ]
+}
+
+/// The texels of a probe in index order, as f32 ([`Equirect::iter`]).
+#[derive(Clone, Debug)]
+pub enum TexelIter<'a> {
+    /// Over RGBE bytes.
+    Rgbe(std::slice::Iter<'a, [u8; 4]>),
+    /// Over f16.
+    Half(std::slice::Iter<'a, [f16; 3]>),
+    /// Over f32.
+    F32(std::slice::Iter<'a, [f32; 3]>),
+}
+
+impl Iterator for TexelIter<'_> {
+    type Item = [f32; 3];
+
+    #[inline]
+    fn next(&mut self) -> Option<[f32; 3]> {
+        match self {
+            TexelIter::Rgbe(it) => it.next().map(|&p| rgbe_texel(p)),
+            TexelIter::Half(it) => it.next().map(|t| t.map(f16::to_f32)),
+            TexelIter::F32(it) => it.next().copied(),
+        }
+    }
+
+    #[inline]
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        let n = match self {
+            TexelIter::Rgbe(it) => it.len(),
+            TexelIter::Half(it) => it.len(),
+            TexelIter::F32(it) => it.len(),
+        };
+        (n, Some(n))
+    }
+}
+
+impl ExactSizeIterator for TexelIter<'_> {}
+
+/// Replaces the non-finite channels of `texels` (NaN and -Inf by 0, +Inf by the largest
+/// finite channel value, at least 0) and returns how many, in the storage's own type:
+/// every f16 value is exact in f32, so the result equals the f32 path's.
+fn replace_non_finite<T: Copy>(
+    texels: &mut [[T; 3]],
+    get: impl Fn(T) -> f32,
+    put: impl Fn(f32) -> T,
+) -> u64 {
+    let max_finite = texels
+        .iter()
+        .flatten()
+        .map(|&c| get(c))
+        .filter(|c| c.is_finite())
+        .fold(0.0f32, f32::max);
+    let mut n = 0;
+    for c in texels.iter_mut().flatten() {
+        let v = get(*c);
+        if !v.is_finite() {
+            n += 1;
+            *c = put(if v == f32::INFINITY { max_finite } else { 0.0 });
+        }
+    }
+    n
+}
+
+/// Sets the channels of `texels` below 0 to 0 (-0 stays) and returns how many.
+fn clamp_below_zero<T: Copy>(
+    texels: &mut [[T; 3]],
+    get: impl Fn(T) -> f32,
+    put: impl Fn(f32) -> T,
+) -> u64 {
+    let mut n = 0;
+    for c in texels.iter_mut().flatten() {
+        if get(*c) < 0.0 {
+            n += 1;
+            *c = put(0.0);
+        }
+    }
+    n
 }
 
 /// Per-channel and whole-probe statistics, as printed by `iblbake info`.
@@ -51,7 +199,58 @@ pub struct ProbeStats {
 /// Rec. 709 luminance weights.
 pub const LUMINANCE: [f64; 3] = [0.2126, 0.7152, 0.0722];
 
+/// Equal sizes, source channels and texel values as f32 (whatever the storage).
+impl PartialEq for Equirect {
+    fn eq(&self, other: &Self) -> bool {
+        (self.width, self.height, self.source_channels)
+            == (other.width, other.height, other.source_channels)
+            && self.len() == other.len()
+            && self.iter().eq(other.iter())
+    }
+}
+
 impl Equirect {
+    fn with_storage(width: u32, height: u32, source_channels: u8, texels: ProbeTexels) -> Self {
+        assert_eq!(
+            texels.len() as u64,
+            u64::from(width) * u64::from(height),
+            "a probe holds width x height texels"
+        );
+        Equirect {
+            width,
+            height,
+            source_channels,
+            texels,
+        }
+    }
+
+    /// A probe of f32 texels, row-major (synthetic probes, tests, f32 files).
+    ///
+    /// # Panics
+    /// If `texels` does not hold `width * height` texels.
+    #[must_use]
+    pub fn from_f32(width: u32, height: u32, source_channels: u8, texels: Vec<[f32; 3]>) -> Self {
+        Self::with_storage(width, height, source_channels, ProbeTexels::F32(texels))
+    }
+
+    /// A probe of f16 texels, row-major (f16 EXR).
+    ///
+    /// # Panics
+    /// If `texels` does not hold `width * height` texels.
+    #[must_use]
+    pub fn from_f16(width: u32, height: u32, source_channels: u8, texels: Vec<[f16; 3]>) -> Self {
+        Self::with_storage(width, height, source_channels, ProbeTexels::Half(texels))
+    }
+
+    /// A probe of RGBE texels, row-major (Radiance; 3 source channels).
+    ///
+    /// # Panics
+    /// If `texels` does not hold `width * height` texels.
+    #[must_use]
+    pub fn from_rgbe(width: u32, height: u32, texels: Vec<[u8; 4]>) -> Self {
+        Self::with_storage(width, height, 3, ProbeTexels::Rgbe(texels))
+    }
+
     /// Number of texels.
     #[must_use]
     pub fn len(&self) -> usize {
@@ -61,7 +260,95 @@ impl Equirect {
     /// True for a probe with no texel (never produced by the decoders).
     #[must_use]
     pub fn is_empty(&self) -> bool {
-        self.texels.is_empty()
+        self.len() == 0
+    }
+
+    /// The storage as decoded.
+    #[must_use]
+    pub fn storage(&self) -> &ProbeTexels {
+        &self.texels
+    }
+
+    /// Bytes the texels occupy ([`ProbeTexels::bytes_per_texel`] per texel).
+    #[must_use]
+    pub fn storage_bytes(&self) -> u64 {
+        self.len() as u64 * self.texels.bytes_per_texel()
+    }
+
+    /// Texel `k` (`y * width + x`) as f32. A match on the storage kind, the same for
+    /// every texel of a probe, so the branch is predicted in the per-texel loops.
+    ///
+    /// # Panics
+    /// If `k >= self.len()`.
+    #[inline]
+    #[must_use]
+    pub fn texel(&self, k: usize) -> [f32; 3] {
+        match &self.texels {
+            ProbeTexels::Rgbe(v) => rgbe_texel(v[k]),
+            ProbeTexels::Half(v) => v[k].map(f16::to_f32),
+            ProbeTexels::F32(v) => v[k],
+        }
+    }
+
+    /// Every texel in index order, as f32.
+    #[must_use]
+    pub fn iter(&self) -> TexelIter<'_> {
+        self.texels_in(0..self.len())
+    }
+
+    /// The texels of `range` (indices) in order, as f32: a row is
+    /// `y * width..(y + 1) * width`.
+    ///
+    /// # Panics
+    /// If `range` is not within `0..self.len()`.
+    #[must_use]
+    pub fn texels_in(&self, range: std::ops::Range<usize>) -> TexelIter<'_> {
+        match &self.texels {
+            ProbeTexels::Rgbe(v) => TexelIter::Rgbe(v[range].iter()),
+            ProbeTexels::Half(v) => TexelIter::Half(v[range].iter()),
+            ProbeTexels::F32(v) => TexelIter::F32(v[range].iter()),
+        }
+    }
+
+    /// The texels as f32, copied (12 bytes per texel: tests and small probes).
+    #[must_use]
+    pub fn to_f32_vec(&self) -> Vec<[f32; 3]> {
+        self.iter().collect()
+    }
+
+    /// Texels with a NaN or infinite channel: their count and the first one's index.
+    #[must_use]
+    pub fn non_finite(&self) -> (u64, Option<usize>) {
+        // RGBE holds only finite values.
+        if let ProbeTexels::Rgbe(_) = self.texels {
+            return (0, None);
+        }
+        self.iter()
+            .enumerate()
+            .filter(|(_, t)| t.iter().any(|c| !c.is_finite()))
+            .fold((0u64, None), |(n, f), (i, _)| (n + 1, f.or(Some(i))))
+    }
+
+    /// Replaces non-finite channel values in place: NaN and -Inf by 0, +Inf by the
+    /// largest finite channel value of the probe (0 if none is positive). Returns how
+    /// many channel values it replaced. Done in the storage's type, with the same
+    /// result as on f32 texels (RGBE holds no non-finite value).
+    pub fn sanitize(&mut self) -> u64 {
+        match &mut self.texels {
+            ProbeTexels::Rgbe(_) => 0,
+            ProbeTexels::Half(v) => replace_non_finite(v, f16::to_f32, f16::from_f32),
+            ProbeTexels::F32(v) => replace_non_finite(v, |c| c, |c| c),
+        }
+    }
+
+    /// Sets channel values below 0 to 0 in place and returns how many (RGBE holds no
+    /// negative value).
+    pub fn clamp_negatives(&mut self) -> u64 {
+        match &mut self.texels {
+            ProbeTexels::Rgbe(_) => 0,
+            ProbeTexels::Half(v) => clamp_below_zero(v, f16::to_f32, f16::from_f32),
+            ProbeTexels::F32(v) => clamp_below_zero(v, |c| c, |c| c),
+        }
     }
 
     /// Statistics of the probe as decoded.
@@ -75,10 +362,10 @@ impl Equirect {
         let mut weighted = [0.0f64; 3];
         let mut best = (f64::NEG_INFINITY, 0usize);
         let w = self.width as usize;
-        for (y, row) in self.texels.chunks_exact(w).enumerate() {
+        for y in 0..self.height as usize {
             let dw = equirect_texel_solid_angle(y as u32, self.width, self.height);
             let mut row_sum = [0.0f64; 3];
-            for (x, t) in row.iter().enumerate() {
+            for (x, t) in self.texels_in(y * w..(y + 1) * w).enumerate() {
                 if t.iter().any(|c| c.is_nan()) {
                     nan += 1;
                 }
@@ -132,7 +419,11 @@ impl Equirect {
             weighted_mean: weighted.map(|v| v / four_pi),
             brightest_texel: (bx, by),
             brightest_direction: d.to_array(),
-            brightest_value: self.texels.get(best.1).copied().unwrap_or([0.0; 3]),
+            brightest_value: if best.1 < self.len() {
+                self.texel(best.1)
+            } else {
+                [0.0; 3]
+            },
         }
     }
 }
@@ -143,15 +434,10 @@ mod tests {
 
     #[test]
     fn constant_probe_stats() {
-        let p = Equirect {
-            width: 64,
-            height: 32,
-            source_channels: 3,
-            texels: vec![[2.0, 3.0, 0.5]; 64 * 32],
-        };
+        let p = Equirect::from_f32(64, 32, 3, vec![[2.0, 3.0, 0.5]; 64 * 32]);
         let s = p.stats();
         for c in 0..3 {
-            assert!((s.weighted_mean[c] - f64::from(p.texels[0][c])).abs() < 1e-12);
+            assert!((s.weighted_mean[c] - f64::from(p.texel(0)[c])).abs() < 1e-12);
         }
         assert_eq!(s.min, [2.0, 3.0, 0.5]);
         assert_eq!(
@@ -162,16 +448,12 @@ mod tests {
 
     #[test]
     fn counts_bad_texels_and_finds_the_sun() {
-        let mut p = Equirect {
-            width: 8,
-            height: 4,
-            source_channels: 3,
-            texels: vec![[1.0; 3]; 32],
-        };
-        p.texels[1] = [f32::NAN, 0.0, 0.0];
-        p.texels[2] = [f32::INFINITY, f32::NEG_INFINITY, 0.0];
-        p.texels[3] = [-0.5, 1.0, 1.0];
-        p.texels[8 + 4] = [100.0, 90.0, 80.0]; // row 1, column 4: looks along +X above the horizon
+        let mut t = vec![[1.0; 3]; 32];
+        t[1] = [f32::NAN, 0.0, 0.0];
+        t[2] = [f32::INFINITY, f32::NEG_INFINITY, 0.0];
+        t[3] = [-0.5, 1.0, 1.0];
+        t[8 + 4] = [100.0, 90.0, 80.0]; // row 1, column 4: looks along +X above the horizon
+        let p = Equirect::from_f32(8, 4, 3, t);
         let s = p.stats();
         assert_eq!(
             (
@@ -187,5 +469,91 @@ mod tests {
         assert!(s.brightest_direction[0] > 0.0 && s.brightest_direction[1] > 0.0);
         assert_eq!(s.min[0], -0.5);
         assert_eq!(s.max[0], 100.0);
+    }
+
+    /// Every f16 bit pattern but NaNs (which never compare equal), as texels.
+    fn all_halves() -> Vec<[f16; 3]> {
+        (0..=u16::MAX)
+            .map(f16::from_bits)
+            .filter(|h| !h.is_nan())
+            .map(|h| [h, f16::from_bits(h.to_bits() ^ 0x8000), f16::ONE])
+            .collect()
+    }
+
+    #[test]
+    fn f16_storage_round_trips_exactly() {
+        let texels = all_halves();
+        let n = texels.len() as u32;
+        let p = Equirect::from_f16(n, 1, 3, texels.clone());
+        assert_eq!(p.storage_bytes(), 6 * u64::from(n));
+        for (k, (t, h)) in p.iter().zip(&texels).enumerate() {
+            assert_eq!(p.texel(k).map(f32::to_bits), t.map(f32::to_bits));
+            let back = t.map(f16::from_f32);
+            assert_eq!(back.map(f16::to_bits), h.map(f16::to_bits), "texel {k}");
+            assert_eq!(t.map(f32::to_bits), h.map(|c| c.to_f32().to_bits()));
+        }
+        // NaN stays NaN.
+        let p = Equirect::from_f16(1, 1, 3, vec![[f16::NAN; 3]]);
+        assert!(p.texel(0).iter().all(|c| c.is_nan()));
+    }
+
+    /// Values with NaN, both infinities, negatives, -0 and denormals, all exact in f16.
+    fn awkward() -> Vec<[f32; 3]> {
+        let mut v: Vec<[f32; 3]> = all_halves()
+            .iter()
+            .step_by(37)
+            .map(|t| t.map(f16::to_f32))
+            .collect();
+        v.extend([
+            [f32::NAN, -0.0, 1.5],
+            [f32::INFINITY, f32::NEG_INFINITY, -2.0],
+            // The smallest f16 denormal, 2^-24, both signs.
+            [-0.0, 2f32.powi(-24), -(2f32.powi(-24))],
+            [65504.0, -65504.0, f32::NAN],
+        ]);
+        v
+    }
+
+    fn sanitized(mut p: Equirect) -> (u64, u64, Vec<[u32; 3]>) {
+        let replaced = p.sanitize();
+        let clamped = p.clamp_negatives();
+        let bits = p.iter().map(|t| t.map(f32::to_bits)).collect();
+        (replaced, clamped, bits)
+    }
+
+    #[test]
+    fn sanitize_in_f16_equals_the_f32_path() {
+        let v = awkward();
+        let n = v.len() as u32;
+        let halves: Vec<[f16; 3]> = v.iter().map(|t| t.map(f16::from_f32)).collect();
+        let f32_probe = Equirect::from_f32(n, 1, 3, v);
+        let f16_probe = Equirect::from_f16(n, 1, 3, halves);
+        assert_eq!(f32_probe.non_finite(), f16_probe.non_finite());
+        let want = sanitized(f32_probe);
+        assert!(want.0 > 0 && want.1 > 0, "{:?}", (want.0, want.1));
+        let got = sanitized(f16_probe);
+        assert_eq!((got.0, got.1), (want.0, want.1), "counts");
+        let diff = got.2.iter().zip(&want.2).position(|(a, b)| a != b);
+        assert_eq!(diff, None, "first differing texel");
+        // Without a positive finite value +Inf becomes 0.
+        let p = Equirect::from_f32(2, 1, 3, vec![[f32::INFINITY, -1.0, 0.0], [0.0; 3]]);
+        let (r, c, bits) = sanitized(p);
+        assert_eq!((r, c), (1, 1));
+        assert!(bits.iter().flatten().all(|&b| b == 0));
+    }
+
+    #[test]
+    fn sanitize_in_rgbe_equals_the_f32_path() {
+        // Every exponent with a spread of mantissas.
+        let rgbe: Vec<[u8; 4]> = (0..=255u8)
+            .flat_map(|e| [[0, 1, 2, e], [128, 200, 255, e], [7, 0, 64, e]])
+            .collect();
+        let n = rgbe.len() as u32;
+        let p = Equirect::from_rgbe(n, 1, rgbe);
+        let f = Equirect::from_f32(n, 1, 3, p.to_f32_vec());
+        assert_eq!(p.non_finite(), f.non_finite());
+        let (got, want) = (sanitized(p), sanitized(f));
+        assert_eq!((got.0, got.1), (want.0, want.1), "counts");
+        assert!(got.2 == want.2, "sanitized texels differ");
     }
 }

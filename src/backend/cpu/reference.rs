@@ -37,7 +37,7 @@ fn probe_samples(probe: &Equirect, sub: u32) -> Samples {
     for y in 0..hs {
         let dw = equirect_texel_solid_angle(y, ws, hs);
         for x in 0..ws {
-            let t = probe.texels[((y / sub) * w + x / sub) as usize];
+            let t = probe.texel(((y / sub) * w + x / sub) as usize);
             s.dirs.push(equirect_direction(
                 (f64::from(x) + 0.5) / f64::from(ws),
                 (f64::from(y) + 0.5) / f64::from(hs),

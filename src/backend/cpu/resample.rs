@@ -218,7 +218,7 @@ fn resample_texels(
         // Sums with and without the sparse set, and the total solid angle.
         let mut sum = ([0.0f64; 3], [0.0f64; 3], 0.0f64);
         let add = |sum: &mut ([f64; 3], [f64; 3], f64), idx: usize, dw: f64| {
-            let t = probe.texels[idx];
+            let t = probe.texel(idx);
             let keep = sparse.is_none_or(|m| !m[idx]);
             for c in 0..3 {
                 let v = f64::from(t[c]) * dw;
@@ -353,19 +353,19 @@ mod tests {
 
     fn random_probe(w: u32, h: u32, seed: u64) -> Equirect {
         let mut rng = SplitMix64::new(seed);
-        Equirect {
-            width: w,
-            height: h,
-            source_channels: 3,
+        Equirect::from_f32(
+            w,
+            h,
+            3,
             // Heavy-tailed: most texels dim, a few 1000x brighter (edges that matter).
-            texels: (0..w * h)
+            (0..w * h)
                 .map(|_| {
                     let v = rng.next_f64();
                     let l = if v > 0.97 { 1000.0 * v } else { v } as f32;
                     [l, 0.5 * l, 1.0]
                 })
                 .collect(),
-        }
+        )
     }
 
     fn rel_rmse(a: &Cubemap, b: &Cubemap) -> f64 {
@@ -425,12 +425,7 @@ mod tests {
 
     #[test]
     fn footprint_polygon_reproduces_a_constant() {
-        let probe = Equirect {
-            width: 64,
-            height: 32,
-            source_channels: 3,
-            texels: vec![[2.5, 1.0, 0.125]; 64 * 32],
-        };
+        let probe = Equirect::from_f32(64, 32, 3, vec![[2.5, 1.0, 0.125]; 64 * 32]);
         let c = area_resample(&probe, 16);
         for t in &c.texels {
             for (v, want) in t.iter().zip([2.5f32, 1.0, 0.125]) {

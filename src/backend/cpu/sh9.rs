@@ -22,12 +22,10 @@ use crate::texture::Equirect;
 #[must_use]
 pub fn row_sums(probe: &Equirect, phi: &[[f64; 6]]) -> Vec<RowSums> {
     let w = probe.width as usize;
-    probe
-        .texels
-        .chunks(w)
-        .map(|row| {
+    (0..probe.height as usize)
+        .map(|y| {
             let mut s = [[0.0f64; 3]; 6];
-            for (t, p) in row.iter().zip(phi) {
+            for (t, p) in probe.texels_in(y * w..(y + 1) * w).zip(phi) {
                 for q in 0..6 {
                     for c in 0..3 {
                         s[q][c] += f64::from(t[c]) * p[q];

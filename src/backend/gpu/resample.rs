@@ -62,12 +62,8 @@ pub fn area_resample_masked(
     {
         return Ok(None);
     }
-    let texels: Vec<[f32; 4]> = probe
-        .texels
-        .iter()
-        .map(|t| [t[0], t[1], t[2], 0.0])
-        .collect();
-    let mut bits = vec![0u32; probe.texels.len().div_ceil(32).max(1)];
+    let texels: Vec<[f32; 4]> = probe.iter().map(|t| [t[0], t[1], t[2], 0.0]).collect();
+    let mut bits = vec![0u32; probe.len().div_ceil(32).max(1)];
     if let Some(m) = sparse {
         for (k, _) in m.iter().enumerate().filter(|(_, &b)| b) {
             bits[k / 32] |= 1 << (k % 32);

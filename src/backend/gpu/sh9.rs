@@ -54,8 +54,8 @@ pub fn sh9_exact(ctx: &GpuContext, probe: &Equirect) -> Result<[[f64; 3]; 9]> {
     let mut y0 = 0;
     while y0 < h {
         let n = chunk_rows.min(h - y0);
-        let texels: Vec<[f32; 4]> = probe.texels[(y0 * w) as usize..((y0 + n) * w) as usize]
-            .iter()
+        let texels: Vec<[f32; 4]> = probe
+            .texels_in((y0 * w) as usize..((y0 + n) * w) as usize)
             .map(|t| [t[0], t[1], t[2], 0.0])
             .collect();
         let probe_buf = super::storage(ctx, "probe rows", &texels);
