@@ -131,7 +131,10 @@ fn run(cli: Cli) -> Result<()> {
                 }
             };
             let max_memory = max_memory.unwrap_or_else(iblbake::bake::default_max_memory);
-            settings.check_memory(0, 0, max_memory)?;
+            settings.check_memory(
+                iblbake::plan::settings::ProbeFootprint::default(),
+                max_memory,
+            )?;
             iblbake::io::output_set::check_target(&output)?;
             if let Some(d) = &depfile {
                 iblbake::batch::depfile::check(d, &output)?;

@@ -18,7 +18,7 @@ use crate::bake::compute::BakeProducts;
 use crate::bake::probe::ProbeReport;
 use crate::bake::stage::{Progress, Stage, StageClock};
 use crate::bake::write::WrittenFile;
-use crate::plan::settings::BakeSettings;
+use crate::plan::settings::{BakeSettings, ProbeFootprint};
 use crate::Result;
 use sha2::{Digest, Sha256};
 use std::path::Path;
@@ -146,7 +146,7 @@ pub fn run(job: &BakeJob<'_>, events: &dyn Fn(Event<'_>)) -> Result<BakeRun> {
     let progress = |p: Progress| events(Event::Progress(p));
     let mut clock = StageClock::new(Stage::planned(settings, backend).len(), &progress);
     let set = crate::io::output_set::SetWriter::begin(output, &|| events(Event::Waiting(output)))?;
-    settings.check_memory(0, 0, max_memory)?;
+    settings.check_memory(ProbeFootprint::default(), max_memory)?;
     // The probe is read once (a file, a FIFO or `-` for stdin): its bytes are hashed and
     // decoded.
     let bytes = crate::io::read_input(probe, max_memory)?;
@@ -197,7 +197,10 @@ pub fn run(job: &BakeJob<'_>, events: &dyn Fn(Event<'_>)) -> Result<BakeRun> {
         }
     }
     let mut equirect = crate::io::decode_probe(probe, &bytes)?;
-    settings.check_memory(equirect.len() as u64, bytes.len() as u64, max_memory)?;
+    settings.check_memory(
+        ProbeFootprint::of(&equirect, bytes.len() as u64),
+        max_memory,
+    )?;
     drop(bytes);
     let probe_report = probe::prepare(&mut equirect, probe, settings.sanitize)?;
     clock.done(Stage::Decode);
