@@ -309,5 +309,10 @@ mod tests {
             assert_eq!(bits(p.texel(k)), want, "{q:?}");
             assert_eq!(bits(t), want, "{q:?}");
         }
+        // The same through `fold` (for_each), which matches the storage once.
+        let mut folded = Vec::new();
+        p.iter().for_each(|t| folded.push(bits(t)));
+        let want: Vec<_> = rgbe.iter().map(|&q| bits(rgbe_to_f32(q))).collect();
+        assert!(folded == want, "for_each differs from rgbe_to_f32");
     }
 }

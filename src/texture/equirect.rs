@@ -90,6 +90,28 @@ pub fn rgbe_texel(p: [u8; 4]) -> [f32; 3] {
     ]
 }
 
+/// Every f16 bit pattern as f32 (`half`'s own exact conversion, at compile time): one
+/// load per channel in the per-texel loops instead of the conversion's branches or its
+/// run-time CPU feature check.
+static HALF_TO_F32: [f32; 65536] = half_table();
+
+const fn half_table() -> [f32; 65536] {
+    let mut t = [0.0f32; 65536];
+    let mut b = 0;
+    while b < 65536 {
+        t[b] = f16::from_bits(b as u16).to_f32_const();
+        b += 1;
+    }
+    t
+}
+
+/// One f16 texel as f32, exactly.
+#[inline]
+#[must_use]
+pub fn half_texel(t: [f16; 3]) -> [f32; 3] {
+    t.map(|c| HALF_TO_F32[usize::from(c.to_bits())])
+}
+
 /// The texels of a probe in index order, as f32 ([`Equirect::iter`]).
 #[derive(Clone, Debug)]
 pub enum TexelIter<'a> {
@@ -108,8 +130,19 @@ impl Iterator for TexelIter<'_> {
     fn next(&mut self) -> Option<[f32; 3]> {
         match self {
             TexelIter::Rgbe(it) => it.next().map(|&p| rgbe_texel(p)),
-            TexelIter::Half(it) => it.next().map(|t| t.map(f16::to_f32)),
+            TexelIter::Half(it) => it.next().map(|&t| half_texel(t)),
             TexelIter::F32(it) => it.next().copied(),
+        }
+    }
+
+    /// One match for the whole run (`for_each`, `sum`, `fold` and the adapters built on
+    /// them), not one per texel: the loop inside is the storage's own.
+    #[inline]
+    fn fold<B, F: FnMut(B, [f32; 3]) -> B>(self, init: B, mut f: F) -> B {
+        match self {
+            TexelIter::Rgbe(it) => it.fold(init, |acc, &p| f(acc, rgbe_texel(p))),
+            TexelIter::Half(it) => it.fold(init, |acc, &t| f(acc, half_texel(t))),
+            TexelIter::F32(it) => it.fold(init, |acc, &t| f(acc, t)),
         }
     }
 
@@ -285,7 +318,7 @@ impl Equirect {
     pub fn texel(&self, k: usize) -> [f32; 3] {
         match &self.texels {
             ProbeTexels::Rgbe(v) => rgbe_texel(v[k]),
-            ProbeTexels::Half(v) => v[k].map(f16::to_f32),
+            ProbeTexels::Half(v) => half_texel(v[k]),
             ProbeTexels::F32(v) => v[k],
         }
     }
@@ -492,6 +525,13 @@ mod tests {
             assert_eq!(back.map(f16::to_bits), h.map(f16::to_bits), "texel {k}");
             assert_eq!(t.map(f32::to_bits), h.map(|c| c.to_f32().to_bits()));
         }
+        let mut folded = Vec::new();
+        p.iter().for_each(|t| folded.push(t.map(f32::to_bits)));
+        let want: Vec<_> = texels
+            .iter()
+            .map(|h| h.map(|c| c.to_f32().to_bits()))
+            .collect();
+        assert!(folded == want, "for_each differs from f16::to_f32");
         // NaN stays NaN.
         let p = Equirect::from_f16(1, 1, 3, vec![[f16::NAN; 3]]);
         assert!(p.texel(0).iter().all(|c| c.is_nan()));

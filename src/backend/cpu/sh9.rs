@@ -25,13 +25,16 @@ pub fn row_sums(probe: &Equirect, phi: &[[f64; 6]]) -> Vec<RowSums> {
     (0..probe.height as usize)
         .map(|y| {
             let mut s = [[0.0f64; 3]; 6];
-            for (t, p) in probe.texels_in(y * w..(y + 1) * w).zip(phi) {
+            // for_each: the storage kind is matched once per row, not per texel.
+            let mut phi = phi.iter();
+            probe.texels_in(y * w..(y + 1) * w).for_each(|t| {
+                let Some(p) = phi.next() else { return };
                 for q in 0..6 {
                     for c in 0..3 {
                         s[q][c] += f64::from(t[c]) * p[q];
                     }
                 }
-            }
+            });
             s
         })
         .collect()
