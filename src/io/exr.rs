@@ -60,10 +60,54 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Equirect> {
             chunk.map_err(|e| exr_err(&format!("chunk {k} of {n}"), e))?;
         }
     }
+    // f16 colour is kept as f16 (every f16 is exact in f32 and back); the choice is
+    // made once from the layer's header, so each storage has its own per-pixel loop.
+    let half = chunks
+        .headers()
+        .iter()
+        .find(|h| has_rgb(h))
+        .is_some_and(|h| {
+            ["R", "G", "B"].iter().all(|n| {
+                h.channels
+                    .list
+                    .iter()
+                    .find(|c| c.name == **n)
+                    .is_some_and(|c| c.sample_type == exr::meta::attribute::SampleType::F16)
+            })
+        });
+    let (rows, channels, size) = if half {
+        let to_half = |r, g, b| [f16::from_f32(r), f16::from_f32(g), f16::from_f32(b)];
+        let (rows, channels, size) = decode_rows(bytes, chunks, chunk_count, &exr_err, to_half)?;
+        (AnyRows::Half(rows), channels, size)
+    } else {
+        let (rows, channels, size) =
+            decode_rows(bytes, chunks, chunk_count, &exr_err, |r, g, b| [r, g, b])?;
+        (AnyRows::F32(rows), channels, size)
+    };
+    let (width, height) = (u32::try_from(size.width()), u32::try_from(size.height()));
+    let (Ok(width), Ok(height)) = (width, height) else {
+        return Err(err("image too large".into()));
+    };
+    Ok(match rows {
+        AnyRows::Half(rows) => Equirect::from_f16(width, height, channels, rows.finish()),
+        AnyRows::F32(rows) => Equirect::from_f32(width, height, channels, rows.finish()),
+    })
+}
+
+/// Decodes the first layer with R, G and B into rows of `T` (`texel` converts each
+/// pixel's f32 values); blocks decompress in parallel, and a failure is decoded again
+/// in file order, so the message names the chunk that broke (`chunk_count` from the
+/// pre-read). Returns the rows, the source channel count and the size.
+fn decode_rows<T: Copy + Default + Send + Sync + 'static>(
+    bytes: &[u8],
+    chunks: exr::block::reader::Reader<Cursor<&[u8]>>,
+    chunk_count: Option<usize>,
+    exr_err: &dyn Fn(&str, exr::error::Error) -> crate::Error,
+    texel: impl Fn(f32, f32, f32) -> T + Copy + Send + Sync + 'static,
+) -> Result<(Rows<T>, u8, exr::math::Vec2<usize>)> {
+    use exr::prelude::*;
     // Chunks read so far by the decode: the one failing is the last one read.
     let chunks_read = std::cell::Cell::new(0usize);
-    // Blocks decompress in parallel; a failure is decoded again in file order, so the
-    // message names the chunk that broke.
     let decode_all = |parallel: bool, chunks| {
         chunks_read.set(0);
         let reader = read()
@@ -72,26 +116,13 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Equirect> {
             .rgba_channels(
                 |size, channels| {
                     let has_alpha = channels.3.is_some();
-                    let (r, g, b) = (&channels.0, &channels.1, &channels.2);
-                    // f16 colour is kept as f16: every f16 is exact in f32 and back.
-                    let half = [r, g, b].iter().all(|c| c.sample_type == SampleType::F16);
-                    let (w, h) = (size.width(), size.height());
                     (
-                        if half {
-                            AnyRows::Half(Rows::new(w, h))
-                        } else {
-                            AnyRows::F32(Rows::new(w, h))
-                        },
+                        Rows::new(size.width(), size.height()),
                         if has_alpha { 4u8 } else { 3u8 },
                     )
                 },
-                |(rows, _), pos, (r, g, b, _a): (f32, f32, f32, f32)| match rows {
-                    AnyRows::Half(rows) => rows.set(
-                        pos.x(),
-                        pos.y(),
-                        [f16::from_f32(r), f16::from_f32(g), f16::from_f32(b)],
-                    ),
-                    AnyRows::F32(rows) => rows.set(pos.x(), pos.y(), [r, g, b]),
+                move |(rows, _), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
+                    rows.set(pos.x(), pos.y(), texel(r, g, b));
                 },
             )
             .first_valid_layer()
@@ -119,14 +150,7 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Equirect> {
     };
     let size = image.layer_data.size;
     let (rows, channels) = image.layer_data.channel_data.pixels;
-    let (width, height) = (u32::try_from(size.width()), u32::try_from(size.height()));
-    let (Ok(width), Ok(height)) = (width, height) else {
-        return Err(err("image too large".into()));
-    };
-    Ok(match rows {
-        AnyRows::Half(rows) => Equirect::from_f16(width, height, channels, rows.finish()),
-        AnyRows::F32(rows) => Equirect::from_f32(width, height, channels, rows.finish()),
-    })
+    Ok((rows, channels, size))
 }
 
 /// Whether `exr`'s `rgba_channels` reader can read this header: flat, with channels
