@@ -5,6 +5,7 @@
 use super::limits::{self, EXR_REASON_CHARS};
 use crate::texture::Equirect;
 use crate::Result;
+use half::f16;
 use std::collections::BTreeMap;
 use std::io::Cursor;
 use std::path::Path;
@@ -59,10 +60,54 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Equirect> {
             chunk.map_err(|e| exr_err(&format!("chunk {k} of {n}"), e))?;
         }
     }
+    // f16 colour is kept as f16 (every f16 is exact in f32 and back); the choice is
+    // made once from the layer's header, so each storage has its own per-pixel loop.
+    let half = chunks
+        .headers()
+        .iter()
+        .find(|h| has_rgb(h))
+        .is_some_and(|h| {
+            ["R", "G", "B"].iter().all(|n| {
+                h.channels
+                    .list
+                    .iter()
+                    .find(|c| c.name == **n)
+                    .is_some_and(|c| c.sample_type == exr::meta::attribute::SampleType::F16)
+            })
+        });
+    let (rows, channels, size) = if half {
+        let to_half = |r, g, b| [f16::from_f32(r), f16::from_f32(g), f16::from_f32(b)];
+        let (rows, channels, size) = decode_rows(bytes, chunks, chunk_count, &exr_err, to_half)?;
+        (AnyRows::Half(rows), channels, size)
+    } else {
+        let (rows, channels, size) =
+            decode_rows(bytes, chunks, chunk_count, &exr_err, |r, g, b| [r, g, b])?;
+        (AnyRows::F32(rows), channels, size)
+    };
+    let (width, height) = (u32::try_from(size.width()), u32::try_from(size.height()));
+    let (Ok(width), Ok(height)) = (width, height) else {
+        return Err(err("image too large".into()));
+    };
+    Ok(match rows {
+        AnyRows::Half(rows) => Equirect::from_f16(width, height, channels, rows.finish()),
+        AnyRows::F32(rows) => Equirect::from_f32(width, height, channels, rows.finish()),
+    })
+}
+
+/// Decodes the first layer with R, G and B into rows of `T` (`texel` converts each
+/// pixel's f32 values); blocks decompress in parallel, and a failure is decoded again
+/// in file order, so the message names the chunk that broke (`chunk_count` from the
+/// pre-read). Returns the rows, the source channel count and the size.
+fn decode_rows<T: Copy + Default + Send + Sync + 'static>(
+    bytes: &[u8],
+    chunks: exr::block::reader::Reader<Cursor<&[u8]>>,
+    chunk_count: Option<usize>,
+    exr_err: &dyn Fn(&str, exr::error::Error) -> crate::Error,
+    texel: impl Fn(f32, f32, f32) -> T + Copy + Send + Sync + 'static,
+) -> Result<(Rows<T>, u8, exr::math::Vec2<usize>)> {
+    use exr::prelude::*;
     // Chunks read so far by the decode: the one failing is the last one read.
     let chunks_read = std::cell::Cell::new(0usize);
-    // Blocks decompress in parallel; a failure is decoded again in file order, so the
-    // message names the chunk that broke.
     let decode_all = |parallel: bool, chunks| {
         chunks_read.set(0);
         let reader = read()
@@ -76,8 +121,8 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Equirect> {
                         if has_alpha { 4u8 } else { 3u8 },
                     )
                 },
-                |(rows, _), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
-                    rows.set(pos.x(), pos.y(), [r, g, b]);
+                move |(rows, _), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
+                    rows.set(pos.x(), pos.y(), texel(r, g, b));
                 },
             )
             .first_valid_layer()
@@ -105,16 +150,7 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Equirect> {
     };
     let size = image.layer_data.size;
     let (rows, channels) = image.layer_data.channel_data.pixels;
-    let (width, height) = (u32::try_from(size.width()), u32::try_from(size.height()));
-    let (Ok(width), Ok(height)) = (width, height) else {
-        return Err(err("image too large".into()));
-    };
-    Ok(Equirect {
-        width,
-        height,
-        source_channels: channels,
-        texels: rows.finish(),
-    })
+    Ok((rows, channels, size))
 }
 
 /// Whether `exr`'s `rgba_channels` reader can read this header: flat, with channels
@@ -180,20 +216,27 @@ fn check_layer(
     Ok(())
 }
 
+/// The decoded texels in the precision of the file's R, G and B channels: f16 when all
+/// three are f16, else f32.
+enum AnyRows {
+    Half(Rows<[f16; 3]>),
+    F32(Rows<[f32; 3]>),
+}
+
 /// Decoded texels, allocated a row at a time as blocks arrive: rows 0..n contiguous in
 /// `dense` (already the output's layout) and rows that arrive ahead of them (decreasing
 /// or random line order) apart until the rows before them are in. So memory follows
 /// the pixel data present, not the header's size, and an in-order file is never copied.
-struct Rows {
+struct Rows<T> {
     width: usize,
     height: usize,
     /// Rows `0..done`, row-major.
-    dense: Vec<[f32; 3]>,
+    dense: Vec<T>,
     done: usize,
-    ahead: BTreeMap<usize, Vec<[f32; 3]>>,
+    ahead: BTreeMap<usize, Vec<T>>,
 }
 
-impl Rows {
+impl<T: Copy + Default> Rows<T> {
     fn new(width: usize, height: usize) -> Self {
         Rows {
             width,
@@ -204,13 +247,13 @@ impl Rows {
         }
     }
 
-    fn set(&mut self, x: usize, y: usize, v: [f32; 3]) {
+    fn set(&mut self, x: usize, y: usize, v: T) {
         if y >= self.done {
             if y == self.done {
                 self.push_row(None);
             } else {
                 let w = self.width;
-                self.ahead.entry(y).or_insert_with(|| vec![[0.0; 3]; w])[x] = v;
+                self.ahead.entry(y).or_insert_with(|| vec![T::default(); w])[x] = v;
                 return;
             }
         }
@@ -218,7 +261,7 @@ impl Rows {
     }
 
     /// Appends row `done` (`row`, or zeros) and every row after it already decoded.
-    fn push_row(&mut self, row: Option<Vec<[f32; 3]>>) {
+    fn push_row(&mut self, row: Option<Vec<T>>) {
         let (w, total) = (self.width, self.width * self.height);
         let mut row = row;
         loop {
@@ -229,7 +272,7 @@ impl Rows {
             }
             match row.take() {
                 Some(r) => self.dense.extend_from_slice(&r),
-                None => self.dense.resize(len + w, [0.0; 3]),
+                None => self.dense.resize(len + w, T::default()),
             }
             self.done += 1;
             match self.ahead.remove(&self.done) {
@@ -240,7 +283,7 @@ impl Rows {
     }
 
     /// The texels, row 0 first; rows no block covered are zero.
-    fn finish(mut self) -> Vec<[f32; 3]> {
+    fn finish(mut self) -> Vec<T> {
         while self.done < self.height {
             let row = self.ahead.remove(&self.done);
             self.push_row(row);
@@ -334,7 +377,7 @@ fn sorted_header(mut bytes: Vec<u8>) -> Result<Vec<u8>> {
 pub fn encode_rgb(probe: &Equirect) -> Result<Vec<u8>> {
     use exr::prelude::*;
     let (w, h) = (probe.width as usize, probe.height as usize);
-    let plane = |c: usize| -> Vec<f32> { probe.texels.iter().map(|t| t[c]).collect() };
+    let plane = |c: usize| -> Vec<f32> { probe.iter().map(|t| t[c]).collect() };
     let channels = AnyChannels::sort(smallvec::smallvec![
         AnyChannel::new("R", FlatSamples::F32(plane(0))),
         AnyChannel::new("G", FlatSamples::F32(plane(1))),
@@ -352,4 +395,84 @@ pub fn encode_rgb(probe: &Equirect) -> Result<Vec<u8>> {
         .to_buffered(&mut out)
         .map_err(|e| crate::Error::encode(FORMAT, e.to_string()))?;
     Ok(out.into_inner())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::texture::equirect::ProbeTexels;
+    use exr::prelude::*;
+
+    /// An uncompressed RGB EXR of `w` x `h` with the given channel planes.
+    fn write(w: usize, h: usize, channels: [FlatSamples; 3]) -> Vec<u8> {
+        let [r, g, b] = channels;
+        let channels = AnyChannels::sort(smallvec::smallvec![
+            AnyChannel::new("R", r),
+            AnyChannel::new("G", g),
+            AnyChannel::new("B", b),
+        ]);
+        let layer = Layer::new(
+            (w, h),
+            LayerAttributes::default(),
+            Encoding::UNCOMPRESSED,
+            channels,
+        );
+        let mut out = Cursor::new(Vec::new());
+        Image::from_layer(layer)
+            .write()
+            .to_buffered(&mut out)
+            .unwrap();
+        out.into_inner()
+    }
+
+    #[test]
+    fn f16_colour_is_kept_as_f16_bit_for_bit() {
+        // Every f16 bit pattern but NaNs, one per texel, in each channel (shifted).
+        let halves: Vec<f16> = (0..=u16::MAX)
+            .map(f16::from_bits)
+            .filter(|h| !h.is_nan())
+            .collect();
+        let n = halves.len();
+        let (w, h) = (n / 4, 4);
+        let plane =
+            |shift: usize| -> Vec<f16> { (0..w * h).map(|k| halves[(k + shift) % n]).collect() };
+        let planes = [plane(0), plane(1), plane(2)];
+        let bytes = write(w, h, planes.clone().map(FlatSamples::F16));
+        let probe = decode(Path::new("t.exr"), &bytes).unwrap();
+        let ProbeTexels::Half(stored) = probe.storage() else {
+            panic!(
+                "f16 channels kept as {:?}",
+                probe.storage().bytes_per_texel()
+            );
+        };
+        assert_eq!(probe.storage_bytes(), 6 * (w * h) as u64);
+        for (k, t) in stored.iter().enumerate() {
+            for c in 0..3 {
+                assert_eq!(
+                    t[c].to_bits(),
+                    planes[c][k].to_bits(),
+                    "texel {k} channel {c}"
+                );
+                assert_eq!(probe.texel(k)[c].to_bits(), planes[c][k].to_f32().to_bits());
+            }
+        }
+    }
+
+    #[test]
+    fn mixed_precision_colour_is_kept_as_f32() {
+        let (w, h) = (8, 4);
+        let big = 1.0e6f32; // beyond f16
+        let bytes = write(
+            w,
+            h,
+            [
+                FlatSamples::F16(vec![f16::from_f32(0.5); w * h]),
+                FlatSamples::F16(vec![f16::ONE; w * h]),
+                FlatSamples::F32(vec![big; w * h]),
+            ],
+        );
+        let probe = decode(Path::new("t.exr"), &bytes).unwrap();
+        assert!(matches!(probe.storage(), ProbeTexels::F32(_)));
+        assert_eq!(probe.texel(5), [0.5, 1.0, big]);
+    }
 }

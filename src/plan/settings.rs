@@ -10,6 +10,8 @@ use crate::texture::{CubeFormat, PixelFormat};
 use crate::{Error, Result};
 use std::collections::BTreeSet;
 
+pub use crate::plan::memory::ProbeFootprint;
+
 /// One thing `bake` can produce (`--outputs`).
 #[derive(
     Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
@@ -500,95 +502,5 @@ impl BakeSettings {
             ));
         }
         Ok(())
-    }
-}
-
-impl BakeSettings {
-    /// Peak memory of a bake of a probe of `probe_texels` texels read from a file of
-    /// `file_bytes` bytes, in bytes. Measured (release, this machine kind): a level-0-only
-    /// bake peaks at ~52 bytes per level-0 texel (the resample's pair of cubes, the
-    /// cubes, their RGBA copy and the encoded bytes); the mips add a third; the Charlie
-    /// chain ~43 more; the probe is 12 bytes per texel plus its mask and the file's bytes
-    /// while it decodes.
-    #[must_use]
-    pub fn memory_estimate(&self, probe_texels: u64, file_bytes: u64) -> u64 {
-        let cube = |n: u32| 6 * u64::from(n) * u64::from(n);
-        let per_texel: u64 = match self.format {
-            PixelFormat::Rgba32f | PixelFormat::Rg32f => 82,
-            _ => 70,
-        };
-        let specular = if self.outputs.has(Output::Specular) {
-            cube(self.face_size) * per_texel
-        } else {
-            0
-        };
-        let irradiance = if self.outputs.has(Output::Irradiance) {
-            cube(self.irradiance_size) * per_texel
-        } else {
-            0
-        };
-        // The Charlie chain, its RGBA copy and encoded bytes, and the ring cells: measured
-        // +43 bytes per level-0 texel at face 512 (release, 125 -> 191 MB peak).
-        let charlie = if self.outputs.has(Output::Charlie) {
-            cube(self.face_size) * 48
-        } else {
-            0
-        };
-        let source = self.fast.as_ref().map_or(0, |f| cube(f.source_size) * 60);
-        const BASE: u64 = 64 << 20;
-        BASE + specular + irradiance + charlie + source + probe_texels * 13 + file_bytes
-    }
-
-    /// Fails if [`BakeSettings::memory_estimate`] exceeds `limit` bytes, saying what the
-    /// bake would need.
-    ///
-    /// # Errors
-    /// [`Error::InvalidParameter`] naming `--max-memory`.
-    pub fn check_memory(&self, probe_texels: u64, file_bytes: u64, limit: u64) -> Result<()> {
-        let need = self.memory_estimate(probe_texels, file_bytes);
-        if need > limit {
-            let gib = |b: u64| b as f64 / f64::from(1u32 << 30);
-            return Err(Error::invalid(
-                "--max-memory",
-                format!("{:.1}G", gib(limit)),
-                format!(
-                    "this bake would need ~{:.1} GiB (--size {}{}); lower --size or raise --max-memory",
-                    gib(need),
-                    self.face_size,
-                    if probe_texels > 0 {
-                        format!(", a {probe_texels}-texel probe")
-                    } else {
-                        String::new()
-                    }
-                ),
-            ));
-        }
-        Ok(())
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_charlie_chain_counts_in_the_memory_estimate() {
-        // Measured peak RSS (release, blender_sunset.hdr 2048 x 1024, face 512, CPU):
-        // specular 125 MB, specular + charlie 191 MB. The estimate covers both and
-        // grows by at least the measured difference.
-        let at = |outputs: Vec<Output>| {
-            BakeSettings::build(&BakeOptions {
-                size: 512,
-                outputs,
-                ..BakeOptions::default()
-            })
-            .unwrap()
-            .memory_estimate(2048 * 1024, 1_246_347)
-        };
-        let plain = at(vec![Output::Specular]);
-        let sheen = at(vec![Output::Specular, Output::Charlie]);
-        assert!(plain >= 125 << 20, "{plain}");
-        assert!(sheen >= 191 << 20, "{sheen}");
-        assert!(sheen - plain >= 66 << 20, "{}", sheen - plain);
     }
 }
