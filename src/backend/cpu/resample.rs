@@ -10,6 +10,7 @@ use crate::math::direction::{direction_to_equirect_texel, CubeFace, EquirectLoca
 use crate::math::polygon::grid_overlaps;
 use crate::math::solid_angle::face_area_integral;
 use crate::plan::fast::AreaRule;
+use crate::texture::equirect::{half_texel, rgbe_texel, ProbeTexels};
 use crate::texture::{Cubemap, Equirect};
 use rayon::prelude::*;
 use std::f64::consts::PI;
@@ -161,6 +162,27 @@ fn resample_texels(
     rule: AreaRule,
     which: Option<&[u32]>,
 ) -> Vec<([f32; 3], [f32; 3])> {
+    // The storage is matched once here, so the per-overlap lookup is inlined for each
+    // kind (a match per lookup kept the overlap closure out of line: +12 % instructions).
+    match probe.storage() {
+        ProbeTexels::Rgbe(v) => {
+            resample_texels_by(probe, |k| rgbe_texel(v[k]), size, sparse, rule, which)
+        }
+        ProbeTexels::Half(v) => {
+            resample_texels_by(probe, |k| half_texel(v[k]), size, sparse, rule, which)
+        }
+        ProbeTexels::F32(v) => resample_texels_by(probe, |k| v[k], size, sparse, rule, which),
+    }
+}
+
+fn resample_texels_by(
+    probe: &Equirect,
+    texel_of: impl Fn(usize) -> [f32; 3] + Sync,
+    size: u32,
+    sparse: Option<&[bool]>,
+    rule: AreaRule,
+    which: Option<&[u32]>,
+) -> Vec<([f32; 3], [f32; 3])> {
     let base_s = (rule.density.max(1) * probe.width)
         .div_ceil(4 * size)
         .clamp(2, 64);
@@ -230,7 +252,7 @@ fn resample_texels(
         // Sums with and without the sparse set, and the total solid angle.
         let mut sum = ([0.0f64; 3], [0.0f64; 3], 0.0f64);
         let add = |sum: &mut ([f64; 3], [f64; 3], f64), idx: usize, dw: f64| {
-            let t = probe.texel(idx);
+            let t = texel_of(idx);
             let keep = sparse.is_none_or(|m| !m[idx]);
             for c in 0..3 {
                 let v = f64::from(t[c]) * dw;
