@@ -200,23 +200,39 @@ fn merge_2x2(c: &Cubemap) -> Cubemap {
 pub fn split_sun(probe: &Equirect, plan: &FastPlan) -> (Vec<bool>, SourceSet) {
     let (w, h) = (probe.width, probe.height);
     let lum = |t: [f32; 3]| (0..3).map(|c| LUMINANCE[c] * f64::from(t[c])).sum::<f64>();
-    // for_each over rows and over the probe: the storage kind is matched once per run
-    // (`TexelIter::fold`), not per texel.
-    let mut mean = 0.0;
-    for y in 0..h {
-        let dw = equirect_texel_solid_angle(y, w, h);
-        let row = (y * w) as usize..((y + 1) * w) as usize;
-        probe.texels_in(row).for_each(|t| mean += lum(t) * dw);
-    }
-    mean /= 4.0 * std::f64::consts::PI;
+    // Rows side by side, each summed in order and the row sums added in row order, so
+    // the mean (and the set) do not depend on the thread count; for_each matches the
+    // storage kind once per row (`TexelIter::fold`), not per texel.
+    let rows: Vec<f64> = (0..h)
+        .into_par_iter()
+        .map(|y| {
+            let start = (y * w) as usize;
+            let mut sum = 0.0;
+            probe
+                .texels_in(start..start + w as usize)
+                .for_each(|t| sum += lum(t));
+            sum * equirect_texel_solid_angle(y, w, h)
+        })
+        .collect();
+    let mean = rows.iter().sum::<f64>() / (4.0 * std::f64::consts::PI);
     let threshold = plan.sun_ratio * mean;
-    let mut bright: Vec<(f64, usize)> = Vec::new();
-    probe.iter().enumerate().for_each(|(k, t)| {
-        let l = lum(t);
-        if l > threshold && l > 0.0 {
-            bright.push((l, k));
-        }
-    });
+    let mut bright: Vec<(f64, usize)> = (0..h)
+        .into_par_iter()
+        .flat_map_iter(|y| {
+            let start = (y * w) as usize;
+            let mut found = Vec::new();
+            probe
+                .texels_in(start..start + w as usize)
+                .enumerate()
+                .for_each(|(x, t)| {
+                    let l = lum(t);
+                    if l > threshold && l > 0.0 {
+                        found.push((l, start + x));
+                    }
+                });
+            found
+        })
+        .collect();
     // Brightest first; ties by index, so the set never depends on sort stability.
     bright.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     bright.truncate(plan.max_sun_texels);
