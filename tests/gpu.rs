@@ -213,6 +213,59 @@ fn gpu_agrees_with_cpu_per_stage_and_mip() {
     }
 }
 
+/// The interpolated mips (`plan::fast::upsample_from`, which the plan sets at large
+/// faces only) go through the same shared step on both backends: forced at face 64
+/// here, the GPU's interpolated mips agree with the CPU's within the specular bars, and
+/// differ from the mips summed at their own size (so the interpolation did run).
+#[test]
+fn gpu_interpolated_mips_agree_with_cpu() {
+    let Some(gpu) = gpu_or_skip("gpu_interpolated_mips_agree_with_cpu") else {
+        return;
+    };
+    let sun = glam::DVec3::new(0.3, 0.6, 0.5).normalize();
+    let probe = probe_from(256, 128, |d| {
+        if d.dot(sun) > 0.9995 {
+            [50_000.0; 3]
+        } else {
+            [0.5 + 0.5 * d.y.max(0.0) as f32, 0.7, 1.0]
+        }
+    });
+    let plan = SpecularPlan::new(64, 8, RoughnessMapping::Linear).unwrap();
+    let fast = FastPlan::new(&plan, Preset::Default);
+    let (sparse, sun) = split_sun(&probe, &fast);
+    let pyramid =
+        iblbake::backend::cpu::specular::source_pyramid(&probe, &sparse, fast.source_size);
+    let (cpu_src, gpu_src) = (
+        CPU.sources(&pyramid, &sun).unwrap(),
+        gpu.sources(&pyramid, &sun).unwrap(),
+    );
+    let (_, mean_bar, p999_bar, _) = AGREEMENT[0];
+    for m in 1..3 {
+        let level = &plan.levels[m];
+        let mut fl = fast.levels[m];
+        fl.upsample_from = Some(level.size / 2);
+        let want = CPU.prefilter_level(&cpu_src, level, &fl).unwrap();
+        let got = gpu.prefilter_level(&gpu_src, level, &fl).unwrap();
+        let own = CPU
+            .prefilter_level(&cpu_src, level, &fast.levels[m])
+            .unwrap();
+        let (mean, p999) = rel_diffs(&got, &want);
+        println!(
+            "interpolated mip {m} (face {} from {}): mean {mean:.2e}, p99.9 {p999:.2e}",
+            level.size,
+            level.size / 2
+        );
+        assert!(
+            mean <= mean_bar && p999 <= p999_bar,
+            "mip {m}: {mean:.3e} / {p999:.3e}"
+        );
+        assert!(
+            rel_diffs(&own, &want).0 > 10.0 * mean_bar,
+            "mip {m}: not interpolated"
+        );
+    }
+}
+
 /// SH9: the GPU's per-row sums are f32 (64 lanes, then a fixed tree), the CPU's f64;
 /// both finish with the same f64 combine. Bar: max |c_gpu - c_cpu| <= 1e-5 |c0|.
 const SH9_BAR: f64 = 1e-5;

@@ -77,11 +77,11 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Equirect> {
         });
     let (rows, channels, size) = if half {
         let to_half = |r, g, b| [f16::from_f32(r), f16::from_f32(g), f16::from_f32(b)];
-        let (rows, channels, size) = decode_rows(bytes, chunks, chunk_count, &exr_err, to_half)?;
+        let (rows, channels, size) = decode_rows(chunks, chunk_count, &exr_err, to_half)?;
         (AnyRows::Half(rows), channels, size)
     } else {
         let (rows, channels, size) =
-            decode_rows(bytes, chunks, chunk_count, &exr_err, |r, g, b| [r, g, b])?;
+            decode_rows(chunks, chunk_count, &exr_err, |r, g, b| [r, g, b])?;
         (AnyRows::F32(rows), channels, size)
     };
     let (width, height) = (u32::try_from(size.width()), u32::try_from(size.height()));
@@ -95,11 +95,10 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Equirect> {
 }
 
 /// Decodes the first layer with R, G and B into rows of `T` (`texel` converts each
-/// pixel's f32 values); blocks decompress in parallel, and a failure is decoded again
-/// in file order, so the message names the chunk that broke (`chunk_count` from the
-/// pre-read). Returns the rows, the source channel count and the size.
+/// pixel's f32 values), in file order, so a failure's message names the chunk that
+/// broke (`chunk_count` from the pre-read). Returns the rows, the source channel count
+/// and the size.
 fn decode_rows<T: Copy + Default + Send + Sync + 'static>(
-    bytes: &[u8],
     chunks: exr::block::reader::Reader<Cursor<&[u8]>>,
     chunk_count: Option<usize>,
     exr_err: &dyn Fn(&str, exr::error::Error) -> crate::Error,
@@ -107,47 +106,35 @@ fn decode_rows<T: Copy + Default + Send + Sync + 'static>(
 ) -> Result<(Rows<T>, u8, exr::math::Vec2<usize>)> {
     use exr::prelude::*;
     // Chunks read so far by the decode: the one failing is the last one read.
+    // In file order, on this thread: `exr`'s parallel decompressor runs on a pool of its
+    // own (one thread per core whatever the caller's budget, and a panic in a codec
+    // there aborts the process instead of unwinding to the caller).
     let chunks_read = std::cell::Cell::new(0usize);
-    let decode_all = |parallel: bool, chunks| {
-        chunks_read.set(0);
-        let reader = read()
-            .no_deep_data()
-            .largest_resolution_level()
-            .rgba_channels(
-                |size, channels| {
-                    let has_alpha = channels.3.is_some();
-                    (
-                        Rows::new(size.width(), size.height()),
-                        if has_alpha { 4u8 } else { 3u8 },
-                    )
-                },
-                move |(rows, _), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
-                    rows.set(pos.x(), pos.y(), texel(r, g, b));
-                },
-            )
-            .first_valid_layer()
-            .all_attributes();
-        let reader = if parallel {
-            reader
-        } else {
-            reader.non_parallel()
-        };
-        reader
-            .on_progress(|_| chunks_read.set(chunks_read.get() + 1))
-            .from_chunks(chunks)
-    };
-    let image = match decode_all(true, chunks) {
-        Ok(image) => image,
-        Err(_) => {
-            let chunks =
-                exr::block::read(Cursor::new(bytes), false).map_err(|e| exr_err("header", e))?;
-            decode_all(false, chunks).map_err(|e| match (chunks_read.get(), chunk_count) {
-                (0, _) => exr_err("pixel data", e),
-                (k, Some(n)) => exr_err(&format!("chunk {} of {n}", k - 1), e),
-                (k, None) => exr_err(&format!("chunk {}", k - 1), e),
-            })?
-        }
-    };
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .rgba_channels(
+            |size, channels| {
+                let has_alpha = channels.3.is_some();
+                (
+                    Rows::new(size.width(), size.height()),
+                    if has_alpha { 4u8 } else { 3u8 },
+                )
+            },
+            move |(rows, _), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
+                rows.set(pos.x(), pos.y(), texel(r, g, b));
+            },
+        )
+        .first_valid_layer()
+        .all_attributes()
+        .non_parallel()
+        .on_progress(|_| chunks_read.set(chunks_read.get() + 1))
+        .from_chunks(chunks)
+        .map_err(|e| match (chunks_read.get(), chunk_count) {
+            (0, _) => exr_err("pixel data", e),
+            (k, Some(n)) => exr_err(&format!("chunk {} of {n}", k - 1), e),
+            (k, None) => exr_err(&format!("chunk {}", k - 1), e),
+        })?;
     let size = image.layer_data.size;
     let (rows, channels) = image.layer_data.channel_data.pixels;
     Ok((rows, channels, size))

@@ -49,19 +49,10 @@ pub struct SetRecord {
 /// The size and sha256 of a file, read in 1 MiB pieces (no buffer the size of a
 /// face-2048 cube, whose fresh pages cost more than the hashing).
 fn size_and_sha256(path: &Path) -> std::io::Result<(u64, String)> {
-    use std::io::Read;
-    let mut f = std::fs::File::open(path)?;
+    let mut f = std::io::BufReader::with_capacity(1 << 20, std::fs::File::open(path)?);
     let mut hasher = Sha256::new();
-    let mut buf = vec![0u8; 1 << 20];
-    let mut len = 0u64;
-    loop {
-        let n = f.read(&mut buf)?;
-        if n == 0 {
-            break;
-        }
-        hasher.update(&buf[..n]);
-        len += n as u64;
-    }
+    // io::copy retries interrupted reads.
+    let len = std::io::copy(&mut f, &mut hasher)?;
     let hex = hasher
         .finalize()
         .iter()

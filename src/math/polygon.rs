@@ -336,16 +336,14 @@ mod tests {
                         .clip(0, xs[c + 1], false)
                         .clip(1, ys[r], false)
                         .clip(1, ys[r + 1], true);
-                    // Clipping is exact for convex polygons only; the non-convex ones are
-                    // checked by their total.
-                    if convex {
-                        let want = cell.area();
-                        assert!(
-                            (got[r * 12 + c] - want).abs() < 1e-12,
-                            "case {case} cell {c},{r}: {} vs {want}",
-                            got[r * 12 + c]
-                        );
-                    }
+                    // Clipping a simple polygon by the cell's four half-planes keeps its
+                    // area there (a non-convex one may come out with degenerate edges).
+                    let want = cell.area();
+                    assert!(
+                        (got[r * 12 + c] - want).abs() < 1e-12,
+                        "case {case} cell {c},{r}: {} vs {want}",
+                        got[r * 12 + c]
+                    );
                     total += got[r * 12 + c];
                 }
             }

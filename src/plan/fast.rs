@@ -72,6 +72,11 @@ pub struct FastKnobs {
     pub segments: u32,
     /// Level 0's area resample near the poles: sub-cells per probe texel width.
     pub density: u32,
+    /// Narrow mips of large faces are summed at a smaller face and interpolated
+    /// ([`upsample_from`]); off for the accurate end, where the spline's error would be
+    /// of the order of the kernel's own. (Not in the `Display` string: it never changes
+    /// a face-256 plan.)
+    pub interpolate: bool,
 }
 
 impl std::fmt::Display for FastKnobs {
@@ -117,6 +122,7 @@ impl Preset {
             min_near_ratio,
             segments,
             density: AreaRule::DEFAULT.density,
+            interpolate: self != Preset::High,
         }
     }
 
@@ -440,6 +446,7 @@ impl FastPlan {
             min_near_ratio,
             segments,
             density,
+            interpolate,
         } = knobs;
         let far_ratio = far_ratio.max(1).next_power_of_two();
         let top = spec.levels[0].size.max(8);
@@ -476,7 +483,7 @@ impl FastPlan {
                     far_size: far,
                     cone_cos,
                     cone,
-                    upsample_from: upsample_from(l.size, l.alpha),
+                    upsample_from: upsample_from(l.size, l.alpha).filter(|_| interpolate),
                 }
             })
             .collect();

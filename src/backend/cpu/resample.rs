@@ -31,7 +31,7 @@ fn phi_z(d: glam::DVec3) -> (f64, f64) {
 }
 
 /// The texel's footprint polygon, its points `raw` in (phi, z) (taken relative to the
-/// first, phi unwrapped), clipped against the probe's texel grid: calls `add(probe texel index, solid angle)` per overlapped texel and returns the
+/// first, phi unwrapped), intersected with the probe's texel grid: calls `add(probe texel index, solid angle)` per overlapped texel and returns the
 /// probe columns and rows it spans, `[c0, c1, r0, r1]` (columns unwrapped). `None` (and
 /// no call) where the polygon is not used.
 fn polygon_overlaps<const M: usize>(
@@ -79,8 +79,10 @@ fn polygon_overlaps<const M: usize>(
                 a.0 * b.1 - b.0 * a.1
             })
             .sum();
-        let x = c0.rem_euclid(i64::from(w)) as usize;
-        add(r0 as usize * w as usize + x, 0.5 * twice.abs());
+        let (x, area) = (c0.rem_euclid(i64::from(w)) as usize, 0.5 * twice.abs());
+        if area > 0.0 {
+            add(r0 as usize * w as usize + x, area);
+        }
         return Some([c0, c1, r0, r1]);
     }
     // Row r spans z in [cos(pi (r + 1) / h), cos(pi r / h)].
