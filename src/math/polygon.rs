@@ -1,9 +1,24 @@
-//! Convex-polygon clipping against axis-aligned half-planes and polygon area: the exact
-//! overlap of a cube texel's footprint with the probe's texels, in (phi, z = cos theta)
-//! coordinates, where area is solid angle (Archimedes: dw = dphi dz) and the probe's
-//! texels are axis-aligned rectangles.
+//! The exact overlap of a polygon with the cells of a rectilinear grid, from its edges
+//! ([`grid_overlaps`]): a cube texel's footprint against the probe's texels, in
+//! (phi, z = cos theta) coordinates, where area is solid angle (Archimedes:
+//! dw = dphi dz) and the probe's texels are axis-aligned rectangles. Clipping against
+//! half-planes (`Polygon`, the method it replaced, and the twin of `resample.wgsl`'s
+//! peel) is kept for the tests, as the independent reference.
+
+/// Twice the signed area of the polygon `v` (shoelace): positive counter-clockwise.
+#[must_use]
+pub fn twice_signed_area(v: &[(f64, f64)]) -> f64 {
+    let n = v.len();
+    let mut s = 0.0;
+    for k in 0..n {
+        let (a, b) = (v[k], v[(k + 1) % n]);
+        s += a.0 * b.1 - b.0 * a.1;
+    }
+    s
+}
 
 /// A convex polygon of up to `N` vertices (the input's plus one per clip at most).
+#[cfg(test)]
 #[derive(Clone, Copy, Debug)]
 pub struct Polygon<const N: usize> {
     /// Vertices in order (either orientation).
@@ -12,6 +27,7 @@ pub struct Polygon<const N: usize> {
     pub n: usize,
 }
 
+#[cfg(test)]
 impl<const N: usize> Polygon<N> {
     /// The polygon of `points` (at most `N` - 8 of them; the rest are dropped).
     #[must_use]
@@ -111,12 +127,7 @@ impl<const N: usize> Polygon<N> {
     /// Unsigned area (shoelace).
     #[must_use]
     pub fn area(&self) -> f64 {
-        let mut s = 0.0;
-        for k in 0..self.n {
-            let (a, b) = (self.v[k], self.v[(k + 1) % self.n]);
-            s += a.0 * b.1 - b.0 * a.1;
-        }
-        0.5 * s.abs()
+        0.5 * twice_signed_area(&self.v[..self.n]).abs()
     }
 }
 
@@ -164,7 +175,8 @@ impl Piece {
 /// integral of clamp(y_e(x), lo, hi) - lo along the edge's x, and clamp(y) - lo =
 /// max(y - lo, 0) - max(y - hi, 0). So each cell is a difference of one sum
 /// `S(y) = sum_e dir_e A_e(y)` at the row boundaries: O(edges) per cell boundary, no
-/// clipped vertex lists (the peel by [`Polygon::split_into`] gives the same areas).
+/// clipped vertex lists (the peel by `Polygon::split_into`, kept for the tests, gives
+/// the same areas). A polygon inside one cell is added whole.
 pub fn grid_overlaps<const M: usize>(
     v: &[(f64, f64)],
     (c0, c1): (i64, i64),
@@ -174,12 +186,15 @@ pub fn grid_overlaps<const M: usize>(
     mut add: impl FnMut(i64, i64, f64),
 ) {
     let n = v.len().min(M);
-    let twice_area: f64 = (0..n)
-        .map(|k| {
-            let (a, b) = (v[k], v[(k + 1) % n]);
-            a.0 * b.1 - b.0 * a.1
-        })
-        .sum();
+    let twice_area = twice_signed_area(&v[..n]);
+    if c0 == c1 && r0 == r1 {
+        // Inside one cell (a cube finer than the probe): its whole area there.
+        let area = 0.5 * twice_area.abs();
+        if area > 0.0 {
+            add(c0, r0, area);
+        }
+        return;
+    }
     let orient = if twice_area >= 0.0 { -1.0 } else { 1.0 };
     let mut pieces = [Piece {
         xl: 0.0,

@@ -171,18 +171,29 @@ pub const MIN_UPSAMPLE_FROM: u32 = 16;
 /// (At alpha 0.56, face 32 from 16, a 50 000-nit sun's p99 was 3.5 %.)
 pub const MAX_UPSAMPLE_ALPHA: f64 = 0.125;
 
+/// The lobe radius of a GGX mip, 2 alpha (radians, in l; the half-vector's 1/25-of-peak
+/// angle is ~ 2.2 alpha / 2 for small alpha), at least 2e-4.
+#[must_use]
+pub fn lobe_radius(alpha: f64) -> f64 {
+    2.0 * alpha.max(1e-4)
+}
+
+/// The angle a cube texel of a face of `n` texels spans, ~ (pi/2) / n radians (its
+/// largest, at the face centre).
+#[must_use]
+pub fn texel_angle(n: u32) -> f64 {
+    std::f64::consts::FRAC_PI_2 / f64::from(n)
+}
+
 /// The face a mip of face `size`, GGX `alpha`, is summed at, if smaller.
 #[must_use]
 pub fn upsample_from(size: u32, alpha: f64) -> Option<u32> {
     if alpha > MAX_UPSAMPLE_ALPHA {
         return None;
     }
-    let lobe = 2.0 * alpha.max(1e-4);
+    let lobe = lobe_radius(alpha);
     let mut n = size;
-    // A cube texel spans ~ (pi/2) / n radians (its largest, at the face centre).
-    while n / 2 >= MIN_UPSAMPLE_FROM
-        && lobe >= UPSAMPLE_TEXELS_PER_LOBE * std::f64::consts::FRAC_PI_2 / f64::from(n / 2)
-    {
+    while n / 2 >= MIN_UPSAMPLE_FROM && lobe >= UPSAMPLE_TEXELS_PER_LOBE * texel_angle(n / 2) {
         n /= 2;
     }
     (n < size).then_some(n)
@@ -428,8 +439,7 @@ impl FastPlan {
         }
     }
 
-    /// Chooses the sources of every level. The lobe radius of a mip is taken as 2 alpha
-    /// in l (the half-vector's 1/25-of-peak angle is ~ 2.2 alpha / 2 for small alpha).
+    /// Chooses the sources of every level, from each mip's [`lobe_radius`].
     #[must_use]
     pub fn new(spec: &SpecularPlan, preset: Preset) -> Self {
         Self::with_knobs(spec, preset.knobs())
@@ -454,8 +464,8 @@ impl FastPlan {
             .levels
             .iter()
             .map(|l| {
-                let lobe = 2.0 * l.alpha.max(1e-4);
-                // A cube texel spans ~ (pi/2) / n radians.
+                let lobe = lobe_radius(l.alpha);
+                // per_lobe texels of texel_angle(want) per lobe radius.
                 let want = (std::f64::consts::FRAC_PI_2 * per_lobe / lobe).ceil() as u32;
                 // At least 16: the roughest mips' error is set by the source's texel size
                 // (0.3 % at 8, and 16 costs nothing at those output sizes). The floor is

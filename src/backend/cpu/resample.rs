@@ -71,20 +71,6 @@ fn polygon_overlaps<const M: usize>(
     let (c0, c1) = (col_of(p_lo), col_of(p_hi));
     let (r0, r1) = (row_of(z_hi), row_of(z_lo));
     let col_phi = |c: i64| 2.0 * PI * c as f64 / f64::from(w) - PI - phi0;
-    if c0 == c1 && r0 == r1 {
-        // Inside one probe texel (a cube finer than the probe): its whole area there.
-        let twice: f64 = (0..pts.len())
-            .map(|k| {
-                let (a, b) = (pts[k], pts[(k + 1) % pts.len()]);
-                a.0 * b.1 - b.0 * a.1
-            })
-            .sum();
-        let (x, area) = (c0.rem_euclid(i64::from(w)) as usize, 0.5 * twice.abs());
-        if area > 0.0 {
-            add(r0 as usize * w as usize + x, area);
-        }
-        return Some([c0, c1, r0, r1]);
-    }
     // Row r spans z in [cos(pi (r + 1) / h), cos(pi r / h)].
     let row_z = |r: i64| row_cos[r as usize] - z0;
     grid_overlaps::<M>(pts, (c0, c1), (r0, r1), col_phi, row_z, |c, r, area| {
