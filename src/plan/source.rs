@@ -166,30 +166,22 @@ fn merge_2x2(c: &Cubemap) -> Cubemap {
         let f = |a: usize, b: usize| nodes[b * n1 + a];
         f(i + 1, j + 1) - f(i, j + 1) - f(i + 1, j) + f(i, j)
     };
-    let mut out = Cubemap::new(m);
-    let m_us = m as usize;
-    out.texels
-        .par_chunks_mut(m_us)
-        .enumerate()
-        .for_each(|(row, texels)| {
-            let face = CubeFace::ALL[row / m_us];
-            let j = (row % m_us) as u32;
-            for (i, texel) in (0..m).zip(texels.iter_mut()) {
-                let mut rad = [0.0f64; 3];
-                let mut total = 0.0;
-                for (di, dj) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-                    let (ii, jj) = (2 * i + di, 2 * j + dj);
-                    let w = omega(ii, jj);
-                    let t = c.get(face, ii, jj);
-                    for ch in 0..3 {
-                        rad[ch] += f64::from(t[ch]) * w;
-                    }
-                    total += w;
+    Cubemap::from_rows(m, |face, j, texels| {
+        for (i, texel) in (0..m).zip(texels.iter_mut()) {
+            let mut rad = [0.0f64; 3];
+            let mut total = 0.0;
+            for (di, dj) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                let (ii, jj) = (2 * i + di, 2 * j + dj);
+                let w = omega(ii, jj);
+                let t = c.get(face, ii, jj);
+                for ch in 0..3 {
+                    rad[ch] += f64::from(t[ch]) * w;
                 }
-                *texel = rad.map(|v| (v / total) as f32);
+                total += w;
             }
-        });
-    out
+            *texel = rad.map(|v| (v / total) as f32);
+        }
+    })
 }
 
 /// Picks the brightest texels (luminance above `plan.sun_ratio` times the probe's

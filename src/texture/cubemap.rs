@@ -165,28 +165,35 @@ impl Cubemap {
                 ((i + 2.0) as usize - 1, weights(u - i))
             })
             .collect();
+        Cubemap::from_rows(size, |face, j, texels| {
+            let face = &padded[face.index()];
+            let (j0, wj) = taps[j as usize];
+            for (texel, &(i0, wi)) in texels.iter_mut().zip(&taps) {
+                let mut acc = [0.0f64; 3];
+                for (dj, w_j) in wj.iter().enumerate() {
+                    for (di, w_i) in wi.iter().enumerate() {
+                        let t = face[(j0 + dj) * p + i0 + di];
+                        let w = w_i * w_j;
+                        for c in 0..3 {
+                            acc[c] += f64::from(t[c]) * w;
+                        }
+                    }
+                }
+                *texel = acc.map(|v| v.max(0.0) as f32);
+            }
+        })
+    }
+
+    /// A cube of face `size` whose rows are filled side by side: `row(face, j, texels)`
+    /// writes row `j` of `face` (each texel's value depends on its own inputs only, so
+    /// the result does not depend on the thread count).
+    pub fn from_rows(size: u32, row: impl Fn(CubeFace, u32, &mut [[f32; 3]]) + Sync) -> Cubemap {
         let mut out = Cubemap::new(size);
-        let s = size as usize;
+        let s = (size as usize).max(1);
         out.texels
             .par_chunks_mut(s)
             .enumerate()
-            .for_each(|(row, texels)| {
-                let face = &padded[row / s];
-                let (j0, wj) = taps[row % s];
-                for (texel, &(i0, wi)) in texels.iter_mut().zip(&taps) {
-                    let mut acc = [0.0f64; 3];
-                    for (dj, w_j) in wj.iter().enumerate() {
-                        for (di, w_i) in wi.iter().enumerate() {
-                            let t = face[(j0 + dj) * p + i0 + di];
-                            let w = w_i * w_j;
-                            for c in 0..3 {
-                                acc[c] += f64::from(t[c]) * w;
-                            }
-                        }
-                    }
-                    *texel = acc.map(|v| v.max(0.0) as f32);
-                }
-            });
+            .for_each(|(k, texels)| row(CubeFace::ALL[k / s], (k % s) as u32, texels));
         out
     }
 
