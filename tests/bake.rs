@@ -258,10 +258,15 @@ fn fast_vs_reference(name: &str, probe: &Equirect, face: u32) {
     }
 }
 
-#[test]
-fn fast_path_matches_the_reference_on_a_sun_and_a_real_probe() {
-    let sun = glam::DVec3::new(0.3, 0.6, 0.5).normalize();
-    let synthetic = probe_from(256, 128, |d| {
+/// The direction of [`sun_probe`]'s sun.
+fn sun_direction() -> glam::DVec3 {
+    glam::DVec3::new(0.3, 0.6, 0.5).normalize()
+}
+
+/// A 256 x 128 sky with a 50 000-nit sun towards [`sun_direction`].
+fn sun_probe() -> Equirect {
+    let sun = sun_direction();
+    probe_from(256, 128, |d| {
         if d.dot(sun) > (0.25f64.to_radians()).cos() || d.dot(sun) > 0.9999 {
             [50_000.0; 3]
         } else {
@@ -271,7 +276,12 @@ fn fast_path_matches_the_reference_on_a_sun_and_a_real_probe() {
                 1.0 + (d.x as f32).max(0.0),
             ]
         }
-    });
+    })
+}
+
+#[test]
+fn fast_path_matches_the_reference_on_a_sun_and_a_real_probe() {
+    let synthetic = sun_probe();
     fast_vs_reference("sun", &synthetic, 64);
     let mut apartment =
         iblbake::io::read_probe(&crate::util::testdata("pmndrs_apartment.exr")).unwrap();
@@ -300,18 +310,8 @@ fn interpolated_mips_match_the_reference() {
     use iblbake::compare::sampled_error;
     use iblbake::plan::fast::{FastPlan, Preset};
     use iblbake::plan::source::split_sun;
-    let sun_dir = glam::DVec3::new(0.3, 0.6, 0.5).normalize();
-    let synthetic = probe_from(256, 128, |d| {
-        if d.dot(sun_dir) > (0.25f64.to_radians()).cos() || d.dot(sun_dir) > 0.9999 {
-            [50_000.0; 3]
-        } else {
-            [
-                0.5 + 0.5 * d.y.max(0.0) as f32,
-                0.7,
-                1.0 + (d.x as f32).max(0.0),
-            ]
-        }
-    });
+    let sun_dir = sun_direction();
+    let synthetic = sun_probe();
     let mut sunset = iblbake::io::read_probe(&crate::util::testdata("blender_sunset.hdr")).unwrap();
     iblbake::bake::probe::prepare(&mut sunset, std::path::Path::new("sunset"), false).unwrap();
     let plan = SpecularPlan::new(1024, 16, RoughnessMapping::Linear).unwrap();

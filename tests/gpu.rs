@@ -169,13 +169,10 @@ const AGREEMENT: [(&str, f64, f64, &str); 2] = [
     ),
 ];
 
-#[test]
-fn gpu_agrees_with_cpu_per_stage_and_mip() {
-    let Some(gpu) = gpu_or_skip("gpu_agrees_with_cpu_per_stage_and_mip") else {
-        return;
-    };
+/// A 256 x 128 sky with a 50 000-nit sun (cos 0.9995: ~1.8 deg).
+fn sun_probe() -> Equirect {
     let sun = glam::DVec3::new(0.3, 0.6, 0.5).normalize();
-    let synthetic = probe_from(256, 128, |d| {
+    probe_from(256, 128, |d| {
         if d.dot(sun) > 0.9995 {
             [50_000.0; 3]
         } else {
@@ -185,7 +182,15 @@ fn gpu_agrees_with_cpu_per_stage_and_mip() {
                 1.0 + (d.x as f32).max(0.0),
             ]
         }
-    });
+    })
+}
+
+#[test]
+fn gpu_agrees_with_cpu_per_stage_and_mip() {
+    let Some(gpu) = gpu_or_skip("gpu_agrees_with_cpu_per_stage_and_mip") else {
+        return;
+    };
+    let synthetic = sun_probe();
     let mut apartment =
         iblbake::io::read_probe(&crate::util::testdata("pmndrs_apartment.exr")).unwrap();
     iblbake::bake::probe::prepare(&mut apartment, std::path::Path::new("apartment"), false)
@@ -222,14 +227,7 @@ fn gpu_interpolated_mips_agree_with_cpu() {
     let Some(gpu) = gpu_or_skip("gpu_interpolated_mips_agree_with_cpu") else {
         return;
     };
-    let sun = glam::DVec3::new(0.3, 0.6, 0.5).normalize();
-    let probe = probe_from(256, 128, |d| {
-        if d.dot(sun) > 0.9995 {
-            [50_000.0; 3]
-        } else {
-            [0.5 + 0.5 * d.y.max(0.0) as f32, 0.7, 1.0]
-        }
-    });
+    let probe = sun_probe();
     let plan = SpecularPlan::new(64, 8, RoughnessMapping::Linear).unwrap();
     let fast = FastPlan::new(&plan, Preset::Default);
     let (sparse, sun) = split_sun(&probe, &fast);
