@@ -1,6 +1,7 @@
 //! OpenEXR reader (every compression, f16/f32/u32, scanline or tiled, through the `exr`
 //! crate; the first layer with R, G and B channels, its largest resolution level) and
-//! the LUT writer (f32 R, G channels with the metadata as string attributes).
+//! the LUT writer (f32 R, G channels with the metadata as string attributes; in
+//! `io::exr_write`).
 
 use super::limits::{self, EXR_REASON_CHARS};
 use crate::texture::Equirect;
@@ -10,7 +11,9 @@ use std::collections::BTreeMap;
 use std::io::Cursor;
 use std::path::Path;
 
-const FORMAT: &str = "OpenEXR";
+pub use super::exr_write::{encode_rg, encode_rgb};
+
+pub(super) const FORMAT: &str = "OpenEXR";
 
 /// Decodes an EXR file already read into memory; `path` names it in errors.
 ///
@@ -26,7 +29,6 @@ const FORMAT: &str = "OpenEXR";
 /// offset table, a chunk by its index, the pixel data) and the `exr` crate's reason.
 pub fn decode(path: &Path, bytes: &[u8]) -> Result<Equirect> {
     use exr::block::reader::ChunksReader;
-    use exr::prelude::*;
     let err = |reason: String| crate::Error::Decode {
         path: path.to_path_buf(),
         format: FORMAT,
@@ -43,102 +45,257 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Equirect> {
         err(format!("{place}: {why}"))
     };
     let chunks = exr::block::read(Cursor::new(bytes), false).map_err(|e| exr_err("header", e))?;
-    // The layer `first_valid_layer` picks below; without one it reports the error.
-    let mut chunk_count = None;
-    if let Some(layer) = chunks.headers().iter().position(has_rgb) {
-        check_layer(&chunks.headers()[layer], bytes.len() as u64).map_err(err)?;
-        let reader = exr::block::read(Cursor::new(bytes), false)
-            .map_err(|e| exr_err("header", e))?
-            .filter_chunks(false, |_, tile, block| {
-                block.layer == layer && tile.is_largest_resolution_level()
-            })
-            .map_err(|e| exr_err("offset table", e))?;
-        let n = reader.expected_chunk_count();
-        chunk_count = Some(n);
-        // Numbered in file order, as the decode below reads them.
-        for (k, chunk) in reader.enumerate() {
-            chunk.map_err(|e| exr_err(&format!("chunk {k} of {n}"), e))?;
-        }
-    }
-    // f16 colour is kept as f16 (every f16 is exact in f32 and back); the choice is
-    // made once from the layer's header, so each storage has its own per-pixel loop.
-    let half = chunks
-        .headers()
-        .iter()
-        .find(|h| has_rgb(h))
-        .is_some_and(|h| {
-            ["R", "G", "B"].iter().all(|n| {
-                h.channels
-                    .list
-                    .iter()
-                    .find(|c| c.name == **n)
-                    .is_some_and(|c| c.sample_type == exr::meta::attribute::SampleType::F16)
-            })
-        });
-    let (rows, channels, size) = if half {
-        let to_half = |r, g, b| [f16::from_f32(r), f16::from_f32(g), f16::from_f32(b)];
-        let (rows, channels, size) = decode_rows(chunks, chunk_count, &exr_err, to_half)?;
-        (AnyRows::Half(rows), channels, size)
-    } else {
-        let (rows, channels, size) =
-            decode_rows(chunks, chunk_count, &exr_err, |r, g, b| [r, g, b])?;
-        (AnyRows::F32(rows), channels, size)
+    let layer = chunks.headers().iter().position(has_rgb);
+    let (Some(layer), Some(layout)) = (
+        layer,
+        layer.and_then(|l| RgbLayout::of(&chunks.headers()[l])),
+    ) else {
+        return Err(err(
+            "pixel data: no flat layer has R, G and B channels".into()
+        ));
     };
-    let (width, height) = (u32::try_from(size.width()), u32::try_from(size.height()));
-    let (Ok(width), Ok(height)) = (width, height) else {
+    check_layer(&chunks.headers()[layer], bytes.len() as u64).map_err(err)?;
+    let only_layer = move |_: &exr::meta::MetaData,
+                           tile: exr::block::chunk::TileCoordinates,
+                           block: exr::block::BlockIndex| {
+        block.layer == layer && tile.is_largest_resolution_level()
+    };
+    let reader = exr::block::read(Cursor::new(bytes), false)
+        .map_err(|e| exr_err("header", e))?
+        .filter_chunks(false, only_layer)
+        .map_err(|e| exr_err("offset table", e))?;
+    let n = reader.expected_chunk_count();
+    // Numbered in file order, as the decode below reads them.
+    for (k, chunk) in reader.enumerate() {
+        chunk.map_err(|e| exr_err(&format!("chunk {k} of {n}"), e))?;
+    }
+    let size = chunks.headers()[layer].layer_size;
+    let (Ok(width), Ok(height)) = (u32::try_from(size.width()), u32::try_from(size.height()))
+    else {
         return Err(err("image too large".into()));
     };
-    Ok(match rows {
-        AnyRows::Half(rows) => Equirect::from_f16(width, height, channels, rows.finish()),
-        AnyRows::F32(rows) => Equirect::from_f32(width, height, channels, rows.finish()),
+    let chunks = chunks
+        .filter_chunks(false, only_layer)
+        .map_err(|e| exr_err("offset table", e))?;
+    let blocks = Blocks {
+        layout: &layout,
+        count: n,
+        exr_err: &exr_err,
+        err: &err,
+    };
+    // f16 colour is kept as f16 (every f16 is exact in f32 and back); the choice is
+    // made once from the layer's header, so each storage has its own per-pixel loop.
+    let channels = layout.channels;
+    Ok(if layout.all_half() {
+        let to_half = |r, g, b| [f16::from_f32(r), f16::from_f32(g), f16::from_f32(b)];
+        let rows = blocks.decode_rows(chunks, Rows::new(size.width(), size.height()), to_half)?;
+        Equirect::from_f16(width, height, channels, rows.finish())
+    } else {
+        let rows =
+            blocks.decode_rows(chunks, Rows::new(size.width(), size.height()), |r, g, b| {
+                [r, g, b]
+            })?;
+        Equirect::from_f32(width, height, channels, rows.finish())
     })
 }
 
-/// Decodes the first layer with R, G and B into rows of `T` (`texel` converts each
-/// pixel's f32 values), in file order, so a failure's message names the chunk that
-/// broke (`chunk_count` from the pre-read). Returns the rows, the source channel count
-/// and the size.
-fn decode_rows<T: Copy + Default + Send + Sync + 'static>(
-    chunks: exr::block::reader::Reader<Cursor<&[u8]>>,
-    chunk_count: Option<usize>,
-    exr_err: &dyn Fn(&str, exr::error::Error) -> crate::Error,
-    texel: impl Fn(f32, f32, f32) -> T + Copy + Send + Sync + 'static,
-) -> Result<(Rows<T>, u8, exr::math::Vec2<usize>)> {
-    use exr::prelude::*;
-    // Chunks read so far by the decode: the one failing is the last one read.
-    // In file order, on this thread: `exr`'s parallel decompressor runs on a pool of its
-    // own (one thread per core whatever the caller's budget, and a panic in a codec
-    // there aborts the process instead of unwinding to the caller).
-    let chunks_read = std::cell::Cell::new(0usize);
-    let image = read()
-        .no_deep_data()
-        .largest_resolution_level()
-        .rgba_channels(
-            |size, channels| {
-                let has_alpha = channels.3.is_some();
-                (
-                    Rows::new(size.width(), size.height()),
-                    if has_alpha { 4u8 } else { 3u8 },
-                )
-            },
-            move |(rows, _), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
-                rows.set(pos.x(), pos.y(), texel(r, g, b));
-            },
-        )
-        .first_valid_layer()
-        .all_attributes()
-        .non_parallel()
-        .on_progress(|_| chunks_read.set(chunks_read.get() + 1))
-        .from_chunks(chunks)
-        .map_err(|e| match (chunks_read.get(), chunk_count) {
-            (0, _) => exr_err("pixel data", e),
-            (k, Some(n)) => exr_err(&format!("chunk {} of {n}", k - 1), e),
-            (k, None) => exr_err(&format!("chunk {}", k - 1), e),
-        })?;
-    let size = image.layer_data.size;
-    let (rows, channels) = image.layer_data.channel_data.pixels;
-    Ok((rows, channels, size))
+/// Where a pixel line of the layer holds R, G and B: `exr` stores each line channel by
+/// channel (in name order), each channel's samples side by side.
+struct RgbLayout {
+    /// Per channel, the bytes of one pixel before it (times the line's width: where its
+    /// samples start in the line).
+    offsets: [usize; 3],
+    /// Per channel, its sample type.
+    types: [exr::meta::attribute::SampleType; 3],
+    /// The bytes of one pixel, every channel.
+    bytes_per_pixel: usize,
+    /// The file's channel count as reported: 4 with alpha, else 3.
+    channels: u8,
 }
+
+impl RgbLayout {
+    fn of(header: &exr::meta::header::Header) -> Option<Self> {
+        let find = |name: &str| {
+            header
+                .channels
+                .channels_with_byte_offset()
+                .find(|(_, c)| c.name == *name)
+                .map(|(offset, c)| (offset, c.sample_type))
+        };
+        let [r, g, b] = [find("R")?, find("G")?, find("B")?];
+        Some(RgbLayout {
+            offsets: [r.0, g.0, b.0],
+            types: [r.1, g.1, b.1],
+            bytes_per_pixel: header.channels.bytes_per_pixel,
+            channels: if find("A").is_some() { 4 } else { 3 },
+        })
+    }
+
+    fn all_half(&self) -> bool {
+        self.types
+            .iter()
+            .all(|&t| t == exr::meta::attribute::SampleType::F16)
+    }
+
+    /// The block's texels, row-major (`texel` converts each pixel's f32 values as `exr`
+    /// converts samples: f16 exactly, u32 by `as`), or why its data is short.
+    fn texels<T>(
+        &self,
+        block: &exr::block::UncompressedBlock,
+        texel: impl Fn(f32, f32, f32) -> T,
+    ) -> std::result::Result<Vec<T>, String> {
+        use exr::meta::attribute::SampleType;
+        let (w, h) = (
+            block.index.pixel_size.width(),
+            block.index.pixel_size.height(),
+        );
+        let line = self.bytes_per_pixel * w;
+        let data = &block.data;
+        if data.len() < line * h {
+            return Err(format!(
+                "block of {w} x {h} texels holds {} bytes, needs {}",
+                data.len(),
+                line * h
+            ));
+        }
+        let mut out = Vec::with_capacity(w * h);
+        let mut samples = [vec![0f32; w], vec![0f32; w], vec![0f32; w]];
+        for bytes in data.chunks_exact(line.max(1)).take(h) {
+            for (c, out) in samples.iter_mut().enumerate() {
+                // Within the line: the offsets are of the channels before this one.
+                let own = &bytes[self.offsets[c] * w..];
+                match self.types[c] {
+                    SampleType::F16 => {
+                        for (o, b) in out.iter_mut().zip(own.chunks_exact(2)) {
+                            *o = f16::from_ne_bytes([b[0], b[1]]).to_f32();
+                        }
+                    }
+                    SampleType::F32 => {
+                        for (o, b) in out.iter_mut().zip(own.chunks_exact(4)) {
+                            *o = f32::from_ne_bytes([b[0], b[1], b[2], b[3]]);
+                        }
+                    }
+                    SampleType::U32 => {
+                        for (o, b) in out.iter_mut().zip(own.chunks_exact(4)) {
+                            *o = u32::from_ne_bytes([b[0], b[1], b[2], b[3]]) as f32;
+                        }
+                    }
+                }
+            }
+            let [r, g, b] = &samples;
+            out.extend((0..w).map(|x| texel(r[x], g[x], b[x])));
+        }
+        Ok(out)
+    }
+}
+
+/// What [`Blocks::decode_rows`] needs besides the chunks: the layout, the chunk count
+/// (from the pre-read, for messages) and the error makers.
+struct Blocks<'a> {
+    layout: &'a RgbLayout,
+    count: usize,
+    exr_err: &'a (dyn Fn(&str, exr::error::Error) -> crate::Error + Sync),
+    err: &'a (dyn Fn(String) -> crate::Error + Sync),
+}
+
+impl Blocks<'_> {
+    /// Decodes the layer's chunks into `rows` (`texel` converts each pixel).
+    ///
+    /// Chunks are decompressed and converted side by side on the caller's rayon pool (so
+    /// `batch -j` holds and a codec's panic unwinds to the caller; `exr`'s own parallel
+    /// decompressor runs a pool of its own and aborts on one), a batch at a time while
+    /// the batch before it is stored in file order: the texels stored do not depend on
+    /// the thread count, a failure names the first chunk in file order that broke, rows
+    /// are allocated as blocks arrive and at most two batches are held at once.
+    fn decode_rows<T: Copy + Default + Send + Sync>(
+        &self,
+        mut chunks: exr::block::reader::FilteredChunksReader<Cursor<&[u8]>>,
+        mut rows: Rows<T>,
+        texel: impl Fn(f32, f32, f32) -> T + Sync,
+    ) -> crate::Result<Rows<T>> {
+        use exr::block::chunk::Chunk;
+        use exr::block::reader::ChunksReader;
+        use exr::block::UncompressedBlock;
+        use rayon::prelude::*;
+        let meta = chunks.meta_data().clone();
+        let place = |k: usize| format!("chunk {k} of {}", self.count);
+        // A few chunks per thread, at most BATCH_BYTES of decompressed blocks.
+        let block_bytes = meta
+            .headers
+            .iter()
+            .map(exr::meta::header::Header::max_block_byte_size)
+            .max()
+            .unwrap_or(1)
+            .max(1);
+        let per_batch = (4 * rayon::current_num_threads()).min((BATCH_BYTES / block_bytes).max(1));
+        type Decoded<T> = crate::Result<(
+            usize,
+            exr::math::Vec2<usize>,
+            exr::math::Vec2<usize>,
+            Vec<T>,
+        )>;
+        let decode = |batch: Vec<(usize, Chunk)>| -> Vec<Decoded<T>> {
+            batch
+                .into_par_iter()
+                .map(|(k, chunk)| {
+                    let block = UncompressedBlock::decompress_chunk(chunk, &meta, false)
+                        .map_err(|e| (self.exr_err)(&place(k), e))?;
+                    let texels = self
+                        .layout
+                        .texels(&block, &texel)
+                        .map_err(|why| (self.err)(format!("{}: {why}", place(k))))?;
+                    Ok((
+                        k,
+                        block.index.pixel_position,
+                        block.index.pixel_size,
+                        texels,
+                    ))
+                })
+                .collect()
+        };
+        let mut read_so_far = 0usize;
+        let mut next_batch = || -> crate::Result<Vec<(usize, Chunk)>> {
+            let mut batch = Vec::with_capacity(per_batch);
+            for chunk in chunks.by_ref().take(per_batch) {
+                let k = read_so_far;
+                read_so_far += 1;
+                batch.push((k, chunk.map_err(|e| (self.exr_err)(&place(k), e))?));
+            }
+            Ok(batch)
+        };
+        let mut store = |blocks: Vec<Decoded<T>>| -> crate::Result<()> {
+            for block in blocks {
+                let (k, at, size, texels) = block?;
+                let (w, h) = (size.width(), size.height());
+                if at.x() + w > rows.width || at.y() + h > rows.height {
+                    return Err((self.err)(format!(
+                        "{}: block outside the data window",
+                        place(k)
+                    )));
+                }
+                for (dy, line) in texels.chunks_exact(w.max(1)).take(h).enumerate() {
+                    rows.set_span(at.x(), at.y() + dy, line);
+                }
+            }
+            Ok(())
+        };
+        let mut pending = decode(next_batch()?);
+        while !pending.is_empty() {
+            let batch = next_batch();
+            // Stores this batch in file order while the next one decodes.
+            let (stored, decoded) = rayon::join(
+                || store(std::mem::take(&mut pending)),
+                || batch.map(&decode),
+            );
+            stored?;
+            pending = decoded?;
+        }
+        Ok(rows)
+    }
+}
+
+/// At most this many bytes of decompressed blocks per batch of [`Blocks::decode_rows`].
+const BATCH_BYTES: usize = 8 << 20;
 
 /// Whether `exr`'s `rgba_channels` reader can read this header: flat, with channels
 /// named exactly R, G and B.
@@ -203,13 +360,6 @@ fn check_layer(
     Ok(())
 }
 
-/// The decoded texels in the precision of the file's R, G and B channels: f16 when all
-/// three are f16, else f32.
-enum AnyRows {
-    Half(Rows<[f16; 3]>),
-    F32(Rows<[f32; 3]>),
-}
-
 /// Decoded texels, allocated a row at a time as blocks arrive: rows 0..n contiguous in
 /// `dense` (already the output's layout) and rows that arrive ahead of them (decreasing
 /// or random line order) apart until the rows before them are in. So memory follows
@@ -234,17 +384,20 @@ impl<T: Copy + Default> Rows<T> {
         }
     }
 
-    fn set(&mut self, x: usize, y: usize, v: T) {
+    /// Sets row `y` from column `x` on to `v` (within the row).
+    fn set_span(&mut self, x: usize, y: usize, v: &[T]) {
         if y >= self.done {
             if y == self.done {
                 self.push_row(None);
             } else {
                 let w = self.width;
-                self.ahead.entry(y).or_insert_with(|| vec![T::default(); w])[x] = v;
+                self.ahead.entry(y).or_insert_with(|| vec![T::default(); w])[x..x + v.len()]
+                    .copy_from_slice(v);
                 return;
             }
         }
-        self.dense[y * self.width + x] = v;
+        let start = y * self.width + x;
+        self.dense[start..start + v.len()].copy_from_slice(v);
     }
 
     /// Appends row `done` (`row`, or zeros) and every row after it already decoded.
@@ -277,111 +430,6 @@ impl<T: Copy + Default> Rows<T> {
         }
         self.dense
     }
-}
-
-/// Encodes a two-channel f32 image (row 0 first) as EXR with string attributes.
-///
-/// # Errors
-/// [`Error::Encode`] if the exr crate fails.
-pub fn encode_rg(
-    width: u32,
-    height: u32,
-    texels: &[[f32; 2]],
-    attributes: &[(String, String)],
-) -> Result<Vec<u8>> {
-    use exr::prelude::*;
-    let (w, h) = (width as usize, height as usize);
-    let r: Vec<f32> = texels.iter().map(|t| t[0]).collect();
-    let g: Vec<f32> = texels.iter().map(|t| t[1]).collect();
-    let channels = AnyChannels::sort(smallvec::smallvec![
-        AnyChannel::new("R", FlatSamples::F32(r)),
-        AnyChannel::new("G", FlatSamples::F32(g)),
-    ]);
-    let mut attrs = LayerAttributes::default();
-    for (k, v) in attributes {
-        attrs.other.insert(
-            Text::from(k.as_str()),
-            AttributeValue::Text(Text::from(v.as_str())),
-        );
-    }
-    let layer = Layer::new((w, h), attrs, Encoding::SMALL_LOSSLESS, channels);
-    let image = Image::from_layer(layer);
-    let mut out = std::io::Cursor::new(Vec::new());
-    image
-        .write()
-        .non_parallel()
-        .to_buffered(&mut out)
-        .map_err(|e| crate::Error::encode(FORMAT, e.to_string()))?;
-    sorted_header(out.into_inner())
-}
-
-/// Puts a single-part file's header attributes in name order. The `exr` crate writes
-/// custom attributes in `HashMap` order, which changes from run to run; the header's
-/// length does not change with the order, so the offset table after it stays valid and
-/// the same image and attributes give the same bytes every time.
-///
-/// # Errors
-/// [`Error::Encode`] if the header is not a well-formed single-part header.
-fn sorted_header(mut bytes: Vec<u8>) -> Result<Vec<u8>> {
-    let bad = || crate::Error::encode(FORMAT, "cannot canonicalise the header");
-    // magic (4) + version (4), then attributes: name\0 type\0 size(u32 le) value, ending
-    // with a lone \0.
-    let mut pos = 8usize;
-    let mut attrs: Vec<(usize, usize)> = Vec::new();
-    let cstr_end = |from: usize| bytes[from..].iter().position(|&b| b == 0).map(|n| from + n);
-    loop {
-        let name_end = cstr_end(pos).ok_or_else(bad)?;
-        if name_end == pos {
-            break;
-        }
-        let type_end = cstr_end(name_end + 1).ok_or_else(bad)?;
-        let size_at = type_end + 1;
-        let size = bytes
-            .get(size_at..size_at + 4)
-            .and_then(|b| b.try_into().ok())
-            .map(u32::from_le_bytes)
-            .ok_or_else(bad)? as usize;
-        let end = size_at + 4 + size;
-        if end > bytes.len() {
-            return Err(bad());
-        }
-        attrs.push((pos, end));
-        pos = end;
-    }
-    let (start, header_end) = (8, pos);
-    let mut sorted: Vec<&[u8]> = attrs.iter().map(|&(a, b)| &bytes[a..b]).collect();
-    // Names are unique and NUL-terminated, so ordering by the whole record orders by name.
-    sorted.sort_unstable();
-    let header: Vec<u8> = sorted.concat();
-    bytes[start..header_end].copy_from_slice(&header);
-    Ok(bytes)
-}
-
-/// Encodes a probe as an f32 RGB EXR (ZIP-compressed, lossless).
-///
-/// # Errors
-/// [`Error::Encode`] if the exr crate fails.
-pub fn encode_rgb(probe: &Equirect) -> Result<Vec<u8>> {
-    use exr::prelude::*;
-    let (w, h) = (probe.width as usize, probe.height as usize);
-    let plane = |c: usize| -> Vec<f32> { probe.iter().map(|t| t[c]).collect() };
-    let channels = AnyChannels::sort(smallvec::smallvec![
-        AnyChannel::new("R", FlatSamples::F32(plane(0))),
-        AnyChannel::new("G", FlatSamples::F32(plane(1))),
-        AnyChannel::new("B", FlatSamples::F32(plane(2))),
-    ]);
-    let layer = Layer::new(
-        (w, h),
-        LayerAttributes::default(),
-        Encoding::SMALL_LOSSLESS,
-        channels,
-    );
-    let mut out = std::io::Cursor::new(Vec::new());
-    Image::from_layer(layer)
-        .write()
-        .to_buffered(&mut out)
-        .map_err(|e| crate::Error::encode(FORMAT, e.to_string()))?;
-    Ok(out.into_inner())
 }
 
 #[cfg(test)]

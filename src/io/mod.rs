@@ -5,6 +5,7 @@
 pub mod atomic;
 pub mod dds;
 pub mod exr;
+pub mod exr_write;
 pub mod hdr;
 pub mod ktx1;
 pub mod ktx2;

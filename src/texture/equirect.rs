@@ -5,6 +5,9 @@ use crate::math::solid_angle::equirect_texel_solid_angle;
 use glam::DVec3;
 use half::f16;
 
+// Non-finite and negative values: the bake's validation passes.
+mod clean;
+
 /// An equirect probe of linear radiance, RGB, texel (x, y) at index `y * width + x`,
 /// row 0 the top (+Y). Values are as decoded: they may hold negatives, NaN or Inf until
 /// [`Equirect::sanitize`] and [`Equirect::clamp_negatives`] (the bake's validation)
@@ -159,47 +162,6 @@ impl Iterator for TexelIter<'_> {
 
 impl ExactSizeIterator for TexelIter<'_> {}
 
-/// Replaces the non-finite channels of `texels` (NaN and -Inf by 0, +Inf by the largest
-/// finite channel value, at least 0) and returns how many, in the storage's own type:
-/// every f16 value is exact in f32, so the result equals the f32 path's.
-fn replace_non_finite<T: Copy>(
-    texels: &mut [[T; 3]],
-    get: impl Fn(T) -> f32,
-    put: impl Fn(f32) -> T,
-) -> u64 {
-    let max_finite = texels
-        .iter()
-        .flatten()
-        .map(|&c| get(c))
-        .filter(|c| c.is_finite())
-        .fold(0.0f32, f32::max);
-    let mut n = 0;
-    for c in texels.iter_mut().flatten() {
-        let v = get(*c);
-        if !v.is_finite() {
-            n += 1;
-            *c = put(if v == f32::INFINITY { max_finite } else { 0.0 });
-        }
-    }
-    n
-}
-
-/// Sets the channels of `texels` below 0 to 0 (-0 stays) and returns how many.
-fn clamp_below_zero<T: Copy>(
-    texels: &mut [[T; 3]],
-    get: impl Fn(T) -> f32,
-    put: impl Fn(f32) -> T,
-) -> u64 {
-    let mut n = 0;
-    for c in texels.iter_mut().flatten() {
-        if get(*c) < 0.0 {
-            n += 1;
-            *c = put(0.0);
-        }
-    }
-    n
-}
-
 /// Per-channel and whole-probe statistics, as printed by `iblbake info`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ProbeStats {
@@ -347,41 +309,6 @@ impl Equirect {
     #[must_use]
     pub fn to_f32_vec(&self) -> Vec<[f32; 3]> {
         self.iter().collect()
-    }
-
-    /// Texels with a NaN or infinite channel: their count and the first one's index.
-    #[must_use]
-    pub fn non_finite(&self) -> (u64, Option<usize>) {
-        // RGBE holds only finite values.
-        if let ProbeTexels::Rgbe(_) = self.texels {
-            return (0, None);
-        }
-        self.iter()
-            .enumerate()
-            .filter(|(_, t)| t.iter().any(|c| !c.is_finite()))
-            .fold((0u64, None), |(n, f), (i, _)| (n + 1, f.or(Some(i))))
-    }
-
-    /// Replaces non-finite channel values in place: NaN and -Inf by 0, +Inf by the
-    /// largest finite channel value of the probe (0 if none is positive). Returns how
-    /// many channel values it replaced. Done in the storage's type, with the same
-    /// result as on f32 texels (RGBE holds no non-finite value).
-    pub fn sanitize(&mut self) -> u64 {
-        match &mut self.texels {
-            ProbeTexels::Rgbe(_) => 0,
-            ProbeTexels::Half(v) => replace_non_finite(v, f16::to_f32, f16::from_f32),
-            ProbeTexels::F32(v) => replace_non_finite(v, |c| c, |c| c),
-        }
-    }
-
-    /// Sets channel values below 0 to 0 in place and returns how many (RGBE holds no
-    /// negative value).
-    pub fn clamp_negatives(&mut self) -> u64 {
-        match &mut self.texels {
-            ProbeTexels::Rgbe(_) => 0,
-            ProbeTexels::Half(v) => clamp_below_zero(v, f16::to_f32, f16::from_f32),
-            ProbeTexels::F32(v) => clamp_below_zero(v, |c| c, |c| c),
-        }
     }
 
     /// Statistics of the probe as decoded.
