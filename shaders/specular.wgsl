@@ -4,7 +4,9 @@
 // GGX: a2 = alpha^2, c = (1 - a2) / 2 (the NDF up to a constant that cancels);
 // irradiance: a2 = 1, c = 0 (the clamped cosine). Each tile sums its runs of the
 // concatenated source pyramid (its quadtree cut, plan::fast::FastLevel::tile_runs), and
-// the sparse bright set adds to the numerator only. One workgroup per output tile.
+// its runs of the sparse bright tree (texels near the lobe, cell aggregates far from it,
+// plan::sparse::SparseTree::tile_runs), which add to the numerator only. One workgroup
+// per output tile.
 
 // Keep in sync: backend::gpu::specular::Params (#[repr(C)], 32 bytes).
 struct Params {
@@ -13,7 +15,7 @@ struct Params {
     size: u32,
     tiles_per_side: u32,
     pad0: u32,
-    sun_count: u32,
+    pad1: u32,
     // The face this dispatch computes (one dispatch per face keeps each output binding
     // at size^2 texels, within lavapipe's 128 MiB per binding up to 2048 faces).
     face: u32,
@@ -31,10 +33,12 @@ struct Texel {
 @group(0) @binding(0) var<uniform> params: Params;
 // Every level of the source pyramid, concatenated largest first.
 @group(0) @binding(1) var<storage, read> src: array<Texel>;
+// The sparse tree's texels and cell aggregates.
 @group(0) @binding(2) var<storage, read> sun: array<Texel>;
-// Per tile (face, row, column order): its range [start, end) of runs.
+// Per tile (face, row, column order): its range [start, end) of runs of `src`; then, at
+// 6 tiles_per_side^2 + tile, its range of runs of `sun`.
 @group(0) @binding(3) var<storage, read> tile_runs: array<vec2<u32>>;
-// Runs [start, end) of source texels.
+// Runs [start, end) of texels (of `src`, then of `sun`).
 @group(0) @binding(4) var<storage, read> runs: array<vec2<u32>>;
 // The face's texels, row-major.
 @group(0) @binding(5) var<storage, read_write> out_texels: array<vec4<f32>>;
@@ -80,8 +84,12 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) lid:
         }
     }
     var extra = Acc(vec3<f32>(0.0), 0.0);
-    for (var s = 0u; s < params.sun_count; s++) {
-        add_texel(&extra, r, sun[s]);
+    let sr = tile_runs[6u * params.tiles_per_side * params.tiles_per_side + tile];
+    for (var k = sr.x; k < sr.y; k++) {
+        let run = runs[k];
+        for (var s = run.x; s < run.y; s++) {
+            add_texel(&extra, r, sun[s]);
+        }
     }
     var value = vec3<f32>(0.0);
     if (acc.den > 0.0) {

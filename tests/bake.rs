@@ -202,8 +202,9 @@ fn fast_vs_reference(name: &str, probe: &Equirect, face: u32) {
         let fast = FastPlan::new(&plan, preset);
         let (sparse, sun) = split_sun(probe, &fast);
         let pyramid = source_pyramid(probe, &sparse, fast.source_size);
+        let tree = iblbake::plan::sparse::SparseTree::new(&sun);
         for (m, level) in plan.levels.iter().enumerate().skip(1) {
-            let got = prefilter_level(&pyramid, &sun, level, &fast.levels[m]);
+            let got = prefilter_level(&pyramid, &tree, level, &fast.levels[m]);
             let e = iblbake::compare::cube_error(&got, &want[m - 1]);
             println!(
                 "{name} {preset:?} mip {m} (r={:.2}, near {} far {}): rel-RMSE {:.3}% p99 {:.3}% max ratio {:.3} (sparse texels {})",
@@ -233,7 +234,7 @@ fn fast_vs_reference(name: &str, probe: &Equirect, face: u32) {
                 e.max_ratio
             );
         }
-        let got = irradiance(&pyramid, &sun, 8, &fast);
+        let got = irradiance(&pyramid, &tree, 8, &fast);
         let e = iblbake::compare::cube_error(&got, &want_irr);
         let (eg, ew) = (cube_energy(&got), cube_energy(&want_irr));
         println!(
@@ -332,7 +333,8 @@ fn interpolated_mips_match_the_reference() {
             .unwrap_or(sun_dir);
         let pyramid = source_pyramid(probe, &sparse, fast.source_size);
         let backend = Backend::Cpu;
-        let sources = backend.sources(&pyramid, &sun).unwrap();
+        let tree = iblbake::plan::sparse::SparseTree::new(&sun);
+        let sources = backend.sources(&pyramid, &sun, &tree).unwrap();
         for &m in &interpolated {
             let level = &plan.levels[m];
             let n = level.size;
@@ -353,7 +355,7 @@ fn interpolated_mips_match_the_reference() {
             let got = backend
                 .prefilter_level(&sources, level, &fast.levels[m])
                 .unwrap();
-            let full = prefilter_level(&pyramid, &sun, level, &fast.levels[m]);
+            let full = prefilter_level(&pyramid, &tree, level, &fast.levels[m]);
             let e = sampled_error(&got, &at, &want);
             let e_full = sampled_error(&full, &at, &want);
             println!(

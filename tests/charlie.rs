@@ -30,7 +30,8 @@ fn charlie_products(probe: &Equirect, face: u32, backend: &Backend) -> Vec<Cubem
     );
     let rest = rest.unwrap();
     let cells = ring_cells(&top, &rest);
-    let src = backend.sources(&pyramid, &sun).unwrap();
+    let tree = iblbake::plan::sparse::SparseTree::new(&sun);
+    let src = backend.sources(&pyramid, &sun, &tree).unwrap();
     let charlie = CharliePlan::new(&plan, pyramid.sizes()[0], pyramid.sizes().len());
     charlie
         .levels

@@ -75,7 +75,8 @@ fn fast_products(probe: &Equirect, face: u32, backend: &Backend) -> Vec<Cubemap>
     let fast = FastPlan::new(&plan, Preset::Default);
     let (sparse, sun) = split_sun(probe, &fast);
     let pyramid = iblbake::backend::cpu::specular::source_pyramid(probe, &sparse, fast.source_size);
-    let src = backend.sources(&pyramid, &sun).unwrap();
+    let tree = iblbake::plan::sparse::SparseTree::new(&sun);
+    let src = backend.sources(&pyramid, &sun, &tree).unwrap();
     let mut out = Vec::new();
     for (m, level) in plan.levels.iter().enumerate().skip(1) {
         out.push(
@@ -233,9 +234,10 @@ fn gpu_interpolated_mips_agree_with_cpu() {
     let (sparse, sun) = split_sun(&probe, &fast);
     let pyramid =
         iblbake::backend::cpu::specular::source_pyramid(&probe, &sparse, fast.source_size);
+    let tree = iblbake::plan::sparse::SparseTree::new(&sun);
     let (cpu_src, gpu_src) = (
-        CPU.sources(&pyramid, &sun).unwrap(),
-        gpu.sources(&pyramid, &sun).unwrap(),
+        CPU.sources(&pyramid, &sun, &tree).unwrap(),
+        gpu.sources(&pyramid, &sun, &tree).unwrap(),
     );
     let (_, mean_bar, p999_bar, _) = AGREEMENT[0];
     for m in 1..3 {

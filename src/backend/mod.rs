@@ -12,6 +12,7 @@ use crate::plan::fast::{AreaRule, FastLevel, FastPlan};
 use crate::plan::lut::LutPlan;
 use crate::plan::settings::Quality;
 use crate::plan::source::{SourcePyramid, SourceSet};
+use crate::plan::sparse::SparseTree;
 use crate::plan::specular::SpecularLevel;
 use crate::texture::{BrdfLut, Cubemap, Equirect};
 use crate::{Error, Result};
@@ -56,8 +57,11 @@ pub struct BackendLabel {
 pub struct Sources<'a> {
     /// The box-filtered source pyramid (the probe without the sparse set).
     pub pyramid: &'a SourcePyramid,
-    /// The sparse bright set, summed exactly.
+    /// The sparse bright set, summed exactly (the Charlie kernels read it whole).
     pub sun: &'a SourceSet,
+    /// The same set as a tree (`plan::sparse`): what the specular and irradiance kernels
+    /// sum.
+    pub sparse: &'a SparseTree,
     #[cfg(feature = "gpu")]
     resident: Option<gpu::specular::GpuSources>,
 }
@@ -205,6 +209,7 @@ impl Backend {
         &self,
         pyramid: &'a SourcePyramid,
         sun: &'a SourceSet,
+        sparse: &'a SparseTree,
     ) -> Result<Sources<'a>> {
         Ok(Sources {
             pyramid,
@@ -212,8 +217,11 @@ impl Backend {
             #[cfg(feature = "gpu")]
             resident: match self {
                 Backend::Cpu => None,
-                Backend::Gpu(ctx) => Some(gpu::specular::GpuSources::new(ctx, pyramid, sun)?),
+                Backend::Gpu(ctx) => {
+                    Some(gpu::specular::GpuSources::new(ctx, pyramid, sun, sparse)?)
+                }
             },
+            sparse,
         })
     }
 
@@ -248,14 +256,19 @@ impl Backend {
         match self {
             Backend::Cpu => Ok(cpu::specular::prefilter_level(
                 src.pyramid,
-                src.sun,
+                src.sparse,
                 level,
                 fast,
             )),
             #[cfg(feature = "gpu")]
-            Backend::Gpu(ctx) => {
-                gpu::specular::prefilter_level(ctx, src.resident()?, src.pyramid, level, fast)
-            }
+            Backend::Gpu(ctx) => gpu::specular::prefilter_level(
+                ctx,
+                src.resident()?,
+                src.pyramid,
+                src.sparse,
+                level,
+                fast,
+            ),
         }
     }
 
@@ -298,10 +311,15 @@ impl Backend {
     /// [`Error::Gpu`] if the device fails or a limit is exceeded.
     pub fn irradiance(&self, src: &Sources<'_>, size: u32, plan: &FastPlan) -> Result<Cubemap> {
         match self {
-            Backend::Cpu => Ok(cpu::specular::irradiance(src.pyramid, src.sun, size, plan)),
+            Backend::Cpu => Ok(cpu::specular::irradiance(
+                src.pyramid,
+                src.sparse,
+                size,
+                plan,
+            )),
             #[cfg(feature = "gpu")]
             Backend::Gpu(ctx) => {
-                gpu::specular::irradiance(ctx, src.resident()?, src.pyramid, size, plan)
+                gpu::specular::irradiance(ctx, src.resident()?, src.pyramid, src.sparse, size, plan)
             }
         }
     }

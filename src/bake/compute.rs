@@ -174,8 +174,9 @@ pub fn compute(
                 Vec::new()
             };
             let pyramid = crate::plan::source::SourcePyramid::from_cube(&rest, fast.source_size);
+            let tree = crate::plan::sparse::SparseTree::new(&sun);
             clock.done(Stage::Level0AndSource { sparse: sun.len() });
-            let sources = backend.sources(&pyramid, &sun)?;
+            let sources = backend.sources(&pyramid, &sun, &tree)?;
             if backend.uploads() {
                 clock.done(Stage::Upload);
             }

@@ -83,6 +83,9 @@ pub fn sweep(quick: bool) -> Vec<SweepPoint> {
     for v in [2, 4] {
         add(format!("segments={v}"), FastKnobs { segments: v, ..d });
     }
+    for v in [0.0, 1e-4, 4e-3, 1.6e-2] {
+        add(format!("aggregate={v}"), FastKnobs { aggregate: v, ..d });
+    }
     // Combinations towards both ends of the front.
     for (name, per_lobe, cone_lobes, far_ratio, min_near_ratio, segments) in [
         ("lean", 2.0, 2.0, 8, 0.5, 1),

@@ -10,9 +10,11 @@
 //! The brightest probe texels (a sun) are taken out of the source and summed exactly at
 //! the probe's own resolution, so no firefly or lost energy comes from them.
 
-use crate::math::direction::{cube_texel_direction, CubeFace};
 use crate::plan::specular::SpecularPlan;
-use rayon::prelude::*;
+// The tile machinery, shared with `plan::sparse` and `plan::charlie`.
+pub use crate::plan::tiles::{
+    level_offsets, quadtree_runs, size_index, source_index, tiles_per_side, Cut, TileRuns, TILE,
+};
 
 /// How level 0's box (area) resample integrates the probe over a cube texel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -72,6 +74,9 @@ pub struct FastKnobs {
     pub segments: u32,
     /// Level 0's area resample near the poles: sub-cells per probe texel width.
     pub density: u32,
+    /// A cluster of the sparse set is summed as one term where that errs by at most this
+    /// fraction of its own contribution (`plan::sparse`; 0: every texel one by one).
+    pub aggregate: f64,
     /// Narrow mips of large faces are summed at a smaller face and interpolated
     /// ([`upsample_from`]); off for the accurate end, where the spline's error would be
     /// of the order of the kernel's own. (Not in the `Display` string: it never changes
@@ -83,14 +88,16 @@ impl std::fmt::Display for FastKnobs {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "per-lobe={} cone={} far-ratio={} sun-ratio={} min-near={} segments={} density={}",
+            "per-lobe={} cone={} far-ratio={} sun-ratio={} min-near={} segments={} density={} \
+             aggregate={}",
             self.per_lobe,
             self.cone_lobes,
             self.far_ratio,
             self.sun_ratio,
             self.min_near_ratio,
             self.segments,
-            self.density
+            self.density,
+            self.aggregate
         )
     }
 }
@@ -109,10 +116,13 @@ impl Preset {
         // evaluations at face 256), default is the point "cone=2" (154 M against 245 M
         // for the previous default, worst mip 0.11-0.12 % on the sunset probe, every mip
         // under 1 %), high stays the accurate end ("min-near=1" with 2 chords).
-        let (per_lobe, cone_lobes, far_ratio, min_near_ratio, segments) = match self {
-            Preset::Draft => (2.0, 2.0, 8, 0.0, 1),
-            Preset::Default => (4.0, 2.0, 4, 0.5, 1),
-            Preset::High => (4.0, 3.0, 4, 1.0, 2),
+        // The sparse clusters' tolerance: at 1e-4 (high) no error of the front moves
+        // from summing every texel; at 1e-3 the default's move by <= 0.006 points, at
+        // 4e-3 (draft) by <= 0.02 (docs/bench/2026-12-15-2cpu-x86_64-sparse).
+        let (per_lobe, cone_lobes, far_ratio, min_near_ratio, segments, aggregate) = match self {
+            Preset::Draft => (2.0, 2.0, 8, 0.0, 1, 4e-3),
+            Preset::Default => (4.0, 2.0, 4, 0.5, 1, 1e-3),
+            Preset::High => (4.0, 3.0, 4, 1.0, 2, 1e-4),
         };
         FastKnobs {
             per_lobe,
@@ -122,6 +132,7 @@ impl Preset {
             min_near_ratio,
             segments,
             density: AreaRule::DEFAULT.density,
+            aggregate,
             interpolate: self != Preset::High,
         }
     }
@@ -152,6 +163,8 @@ pub struct FastLevel {
     /// interpolated from it (`Cubemap::upsample_smooth`), where the lobe spans at least
     /// [`UPSAMPLE_TEXELS_PER_LOBE`] texels of face `n`.
     pub upsample_from: Option<u32>,
+    /// The sparse clusters' tolerance ([`FastKnobs::aggregate`]).
+    pub aggregate: f64,
 }
 
 /// Texels of the kernel's face per lobe (2 alpha) from which a mip is summed at a
@@ -201,62 +214,6 @@ pub fn upsample_from(size: u32, alpha: f64) -> Option<u32> {
 
 /// The smallest source face any level sums.
 pub const MIN_SOURCE: u32 = 16;
-
-/// Output tiles are `TILE` x `TILE` texels (a whole face when smaller): one GPU workgroup,
-/// one CPU task, one near/far split.
-pub const TILE: u32 = 8;
-
-/// Index of texel (`face`, `i`, `j`) in a source level of face size `n`: face-major, Morton
-/// (Z) order within a face, so the `f` x `f` children of a coarser texel are the `f * f`
-/// consecutive entries from `f * f *` (its own in-face index).
-#[must_use]
-pub fn source_index(face: usize, i: u32, j: u32, n: u32) -> usize {
-    let spread = |v: u32| {
-        let mut x = u64::from(v) & 0xffff;
-        x = (x | (x << 8)) & 0x00ff_00ff;
-        x = (x | (x << 4)) & 0x0f0f_0f0f;
-        x = (x | (x << 2)) & 0x3333_3333;
-        (x | (x << 1)) & 0x5555_5555
-    };
-    face * (n as usize) * (n as usize) + (spread(i) | (spread(j) << 1)) as usize
-}
-
-/// Number of output tiles per face side of a level of face size `size`.
-#[must_use]
-pub fn tiles_per_side(size: u32) -> u32 {
-    size.div_ceil(TILE.min(size))
-}
-
-/// Every output tile's runs of source texels: tile `k` (face, row, column order) sums
-/// `runs[tiles[k][0]..tiles[k][1]]`, each run `[start, end)` into the pyramid's
-/// concatenated texels (levels largest first, each in [`source_index`] order, at
-/// [`level_offsets`]).
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
-pub struct TileRuns {
-    /// Per tile, its range of `runs`.
-    pub tiles: Vec<[u32; 2]>,
-    /// Runs of concatenated source texels.
-    pub runs: Vec<[u32; 2]>,
-}
-
-/// Offsets of the levels of face sizes `sizes` (largest first) in the concatenated
-/// texels, and the total as a last entry.
-#[must_use]
-pub fn level_offsets(sizes: &[u32]) -> Vec<u32> {
-    let mut out = vec![0u32];
-    for &n in sizes {
-        out.push(out[out.len() - 1] + 6 * n * n);
-    }
-    out
-}
-
-/// Index into `sizes` (largest first, halving, down to 8) of face size `n` (clamped to
-/// the sizes held).
-#[must_use]
-pub fn size_index(sizes: &[u32], n: u32) -> usize {
-    let top = sizes[0];
-    ((top / n.clamp(8.min(top), top)).trailing_zeros() as usize).min(sizes.len() - 1)
-}
 
 impl FastLevel {
     /// The runs of every output tile of a level of face size `size`, over a pyramid of
@@ -310,103 +267,6 @@ impl FastLevel {
     }
 }
 
-/// What a quadtree cut does with one source texel ([`quadtree_runs`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Cut {
-    /// Replace it by its four children (one level finer).
-    Refine,
-    /// Sum it.
-    Keep,
-    /// Leave it out (its kernel weight is 0 for every texel of the tile).
-    Drop,
-}
-
-/// Every output tile's runs by a quadtree cut of the pyramid of face sizes `sizes`
-/// (largest first, halving; the coarsest is 8), decided per tile by texel centres, so
-/// the kept texels tile the sphere (less the dropped ones) for every texel of the tile.
-/// From the coarsest level down, `decide(tile radius)` gives the tile's rule, called
-/// with (level index, cos of the angle from the tile's centre to the texel's centre);
-/// level `finest` is never refined.
-pub fn quadtree_runs<R, D>(size: u32, sizes: &[u32], finest: usize, decide: D) -> TileRuns
-where
-    R: Fn(usize, f64) -> Cut,
-    D: Fn(f64) -> R + Sync,
-{
-    let kc = sizes.len() - 1;
-    let offsets = level_offsets(sizes);
-    // Texel centres of the levels from the finest one to the coarsest, in index order.
-    let dirs: Vec<Vec<glam::DVec3>> = (0..=kc)
-        .map(|k| {
-            if k < finest {
-                return Vec::new();
-            }
-            let n = sizes[k];
-            let mut d = vec![glam::DVec3::ZERO; 6 * (n * n) as usize];
-            for f in CubeFace::ALL {
-                for j in 0..n {
-                    for i in 0..n {
-                        d[source_index(f.index(), i, j, n)] = cube_texel_direction(f, i, j, n);
-                    }
-                }
-            }
-            d
-        })
-        .collect();
-    let per_side = tiles_per_side(size);
-    let t = TILE.min(size);
-    let n = f64::from(size);
-    let coord = |k: u32| 2.0 * f64::from(k.min(size)) / n - 1.0;
-    let per_tile: Vec<Vec<[u32; 2]>> = (0..6 * per_side * per_side)
-        .into_par_iter()
-        .map(|k| {
-            let face = CubeFace::ALL[(k / (per_side * per_side)) as usize];
-            let (ti, tj) = (k % per_side, (k / per_side) % per_side);
-            let (a0, a1) = (coord(ti * t), coord(ti * t + t));
-            let (b0, b1) = (coord(tj * t), coord(tj * t + t));
-            let centre = face.direction(0.5 * (a0 + a1), 0.5 * (b0 + b1)).normalize();
-            let radius = [(a0, b0), (a1, b0), (a0, b1), (a1, b1)]
-                .iter()
-                .map(|&(a, b)| {
-                    centre
-                        .dot(face.direction(a, b).normalize())
-                        .clamp(-1.0, 1.0)
-                        .acos()
-                })
-                .fold(0.0, f64::max);
-            let rule = decide(radius);
-            let mut runs: Vec<[u32; 2]> = Vec::new();
-            let mut stack: Vec<(usize, u32)> = (0..6 * sizes[kc] * sizes[kc])
-                .rev()
-                .map(|i| (kc, i))
-                .collect();
-            while let Some((l, i)) = stack.pop() {
-                let cos_d = centre.dot(dirs[l][i as usize]);
-                match rule(l, cos_d) {
-                    Cut::Refine if l > finest => {
-                        stack.extend((0..4).rev().map(|c| (l - 1, 4 * i + c)));
-                        continue;
-                    }
-                    Cut::Drop => continue,
-                    _ => {}
-                }
-                let g = offsets[l] + i;
-                match runs.last_mut() {
-                    Some(r) if r[1] == g => r[1] = g + 1,
-                    _ => runs.push([g, g + 1]),
-                }
-            }
-            runs
-        })
-        .collect();
-    let mut out = TileRuns::default();
-    for r in per_tile {
-        let s = out.runs.len() as u32;
-        out.runs.extend(r);
-        out.tiles.push([s, out.runs.len() as u32]);
-    }
-    out
-}
-
 /// The fast plan for a specular plan.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FastPlan {
@@ -421,6 +281,8 @@ pub struct FastPlan {
     pub sun_ratio: f64,
     /// ... at most this many (the brightest).
     pub max_sun_texels: usize,
+    /// The sparse clusters' tolerance ([`FastKnobs::aggregate`]).
+    pub aggregate: f64,
     /// Level 0's area resample.
     pub area: AreaRule,
 }
@@ -436,6 +298,7 @@ impl FastPlan {
             cone_cos: -1.0,
             cone: std::f64::consts::PI,
             upsample_from: None,
+            aggregate: self.aggregate,
         }
     }
 
@@ -456,6 +319,7 @@ impl FastPlan {
             min_near_ratio,
             segments,
             density,
+            aggregate,
             interpolate,
         } = knobs;
         let far_ratio = far_ratio.max(1).next_power_of_two();
@@ -494,6 +358,7 @@ impl FastPlan {
                     cone_cos,
                     cone,
                     upsample_from: upsample_from(l.size, l.alpha).filter(|_| interpolate),
+                    aggregate: aggregate.max(0.0),
                 }
             })
             .collect();
@@ -513,6 +378,7 @@ impl FastPlan {
                 f64::INFINITY
             },
             max_sun_texels: 4096,
+            aggregate: aggregate.max(0.0),
             area: AreaRule {
                 segments,
                 density: density.max(1),
@@ -524,6 +390,7 @@ impl FastPlan {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::direction::{cube_texel_direction, CubeFace};
 
     /// The quadtree cut of every tile covers each near-level texel at most once, covers
     /// every one within the cone at the near level itself, and leaves out only texels
@@ -538,6 +405,7 @@ mod tests {
             cone_cos: 0.4f64.cos(),
             cone: 0.4,
             upsample_from: None,
+            aggregate: 0.0,
         };
         let out = 64;
         let runs = level.tile_runs(out, &sizes);

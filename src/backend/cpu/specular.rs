@@ -15,6 +15,7 @@ use crate::backend::cpu::resample::area_resample_masked;
 use crate::math::direction::{cube_texel_direction, CubeFace};
 use crate::plan::fast::{tiles_per_side, AreaRule, FastLevel, FastPlan, TileRuns, TILE};
 use crate::plan::source::{SourcePyramid, SourceSet};
+use crate::plan::sparse::SparseTree;
 use crate::plan::specular::SpecularLevel;
 use crate::texture::{Cubemap, Equirect};
 
@@ -29,6 +30,13 @@ pub fn source_pyramid(probe: &Equirect, sparse: &[bool], size: u32) -> SourcePyr
 
 /// Lanes of the vector loops (8 f32: two SSE registers, one AVX register).
 const LANES: usize = 8;
+
+/// The CPU's widest vector unit the kernels use (AVX2 where there is one, else the
+/// build's baseline, SSE2 on x86-64), detected once. The kernels are plain Rust over
+/// [`LANES`] lanes compiled once per unit (`pulp` dispatches to the copy built for it):
+/// every lane does the same IEEE operations in the same order on every unit (Rust
+/// never fuses a multiply and an add), so the bytes do not depend on the machine.
+pub static VECTOR_UNIT: std::sync::LazyLock<pulp::Arch> = std::sync::LazyLock::new(pulp::Arch::new);
 
 /// Per-lane partial sums: kernel-weighted solid angle and radiance.
 #[derive(Clone, Copy, Default)]
@@ -157,32 +165,69 @@ fn resolve(main: &Acc, sparse: &Acc) -> [f32; 3] {
     }
 }
 
-/// Sums every tile's runs of the pyramid (and the sparse set) with the kernel of
-/// `a2`, `c` into a cube of `size`.
+/// One tile's sums: every texel of `dirs` over the `main` runs of `all` and the `bright`
+/// runs of `sparse`, compiled once per vector unit ([`VECTOR_UNIT`]).
+struct TileSum<'a> {
+    dirs: &'a [[f32; 3]],
+    all: &'a SourceSet,
+    main: &'a [[u32; 2]],
+    sparse: &'a SourceSet,
+    bright: &'a [[u32; 2]],
+    a2: f32,
+    c: f32,
+}
+
+impl pulp::WithSimd for TileSum<'_> {
+    type Output = Vec<[f32; 3]>;
+
+    // Inlined into each unit's copy, with the sums below it (plain loops: an iterator
+    // adapter's fold would be a function of its own, built for the baseline only).
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
+        let mut out = Vec::with_capacity(self.dirs.len());
+        for &r in self.dirs {
+            let kernel = Kernel {
+                r,
+                a2: self.a2,
+                c: self.c,
+            };
+            let mut acc = Acc::default();
+            for &[lo, hi] in self.main {
+                kernel.sum(self.all, lo as usize, hi as usize, &mut acc);
+            }
+            let mut extra = Acc::default();
+            for &[lo, hi] in self.bright {
+                kernel.sum(self.sparse, lo as usize, hi as usize, &mut extra);
+            }
+            out.push(resolve(&acc, &extra));
+        }
+        out
+    }
+}
+
+/// Sums every tile's runs of the pyramid and its runs of the sparse tree
+/// (`SparseTree::tile_runs`) with the kernel of `a2`, `c` into a cube of `size`.
 fn sum_runs(
     pyramid: &SourcePyramid,
-    sun: &SourceSet,
+    sparse: &SparseTree,
     size: u32,
     runs: &TileRuns,
+    sparse_runs: &TileRuns,
     a2: f32,
     c: f32,
 ) -> Cubemap {
     let all = pyramid.all();
     cube_from_tiles(size, |tile, dirs| {
-        let [a, b] = runs.tiles[tile];
-        let tile_runs = &runs.runs[a as usize..b as usize];
-        dirs.iter()
-            .map(|&r| {
-                let kernel = Kernel { r, a2, c };
-                let mut acc = Acc::default();
-                for &[lo, hi] in tile_runs {
-                    kernel.sum(all, lo as usize, hi as usize, &mut acc);
-                }
-                let mut extra = Acc::default();
-                kernel.sum(sun, 0, sun.len(), &mut extra);
-                resolve(&acc, &extra)
-            })
-            .collect()
+        let (main, bright) = (runs.of_tile(tile), sparse_runs.of_tile(tile));
+        VECTOR_UNIT.dispatch(TileSum {
+            dirs,
+            all,
+            main,
+            sparse: &sparse.set,
+            bright,
+            a2,
+            c,
+        })
     })
 }
 
@@ -191,21 +236,36 @@ fn sum_runs(
 #[must_use]
 pub fn prefilter_level(
     pyramid: &SourcePyramid,
-    sun: &SourceSet,
+    sparse: &SparseTree,
     level: &SpecularLevel,
     fast: &FastLevel,
 ) -> Cubemap {
     let runs = fast.tile_runs(level.size, pyramid.sizes());
+    let sparse_runs = sparse.tile_runs(level.size, level.alpha, fast.aggregate);
     let a2 = (level.alpha * level.alpha) as f32;
-    sum_runs(pyramid, sun, level.size, &runs, a2, 0.5 * (1.0 - a2))
+    sum_runs(
+        pyramid,
+        sparse,
+        level.size,
+        &runs,
+        &sparse_runs,
+        a2,
+        0.5 * (1.0 - a2),
+    )
 }
 
 /// Irradiance by the fast plan: the clamped cosine over the hemisphere of the remainder
 /// at `plan.irradiance_source`, plus the sparse set, normalised by the remainder's weight.
 #[must_use]
-pub fn irradiance(pyramid: &SourcePyramid, sun: &SourceSet, size: u32, plan: &FastPlan) -> Cubemap {
+pub fn irradiance(
+    pyramid: &SourcePyramid,
+    sparse: &SparseTree,
+    size: u32,
+    plan: &FastPlan,
+) -> Cubemap {
     let runs = plan.irradiance_level().tile_runs(size, pyramid.sizes());
-    sum_runs(pyramid, sun, size, &runs, 1.0, 0.0)
+    let sparse_runs = sparse.tile_runs(size, 1.0, plan.aggregate);
+    sum_runs(pyramid, sparse, size, &runs, &sparse_runs, 1.0, 0.0)
 }
 
 #[cfg(test)]

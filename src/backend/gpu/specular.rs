@@ -6,6 +6,7 @@
 use crate::backend::gpu::GpuContext;
 use crate::plan::fast::{tiles_per_side, FastLevel, FastPlan, TileRuns};
 use crate::plan::source::{SourcePyramid, SourceSet};
+use crate::plan::sparse::SparseTree;
 use crate::plan::specular::SpecularLevel;
 use crate::texture::Cubemap;
 use crate::Result;
@@ -25,8 +26,8 @@ pub struct Params {
     pub tiles_per_side: u32,
     /// Padding.
     pub pad0: u32,
-    /// Texels of the sparse set.
-    pub sun_count: u32,
+    /// Padding (was the sparse set's count: its runs are per tile now).
+    pub pad1: u32,
     /// The face of this dispatch.
     pub face: u32,
     /// Padding.
@@ -66,10 +67,12 @@ fn texels(set: &SourceSet) -> Vec<GpuTexel> {
 pub struct GpuSources {
     /// `SourcePyramid::all`: every level, concatenated largest first.
     pub(super) all: wgpu::Buffer,
-    /// The sparse set.
+    /// The sparse set (what the Charlie kernels read whole).
     pub(super) sun: wgpu::Buffer,
     /// Its texel count.
     pub(super) sun_count: u32,
+    /// The sparse tree's set (`plan::sparse::SparseTree::set`: texels and aggregates).
+    sparse: wgpu::Buffer,
     pipeline: wgpu::ComputePipeline,
 }
 
@@ -78,7 +81,12 @@ impl GpuSources {
     ///
     /// # Errors
     /// [`Error::Gpu`] if a buffer exceeds the adapter's limits or the shader fails.
-    pub fn new(ctx: &GpuContext, pyramid: &SourcePyramid, sun: &SourceSet) -> Result<Self> {
+    pub fn new(
+        ctx: &GpuContext,
+        pyramid: &SourcePyramid,
+        sun: &SourceSet,
+        sparse: &SparseTree,
+    ) -> Result<Self> {
         let data = texels(pyramid.all());
         ctx.check_binding(
             "the source pyramid",
@@ -91,17 +99,25 @@ impl GpuSources {
             std::mem::size_of_val(&sun_data[..]) as u64,
         )?;
         let sun_buf = super::storage(ctx, "sparse set", &sun_data);
+        let tree_data = texels(&sparse.set);
+        ctx.check_binding(
+            "the sparse tree",
+            std::mem::size_of_val(&tree_data[..]) as u64,
+        )?;
+        let tree_buf = super::storage(ctx, "sparse tree", &tree_data);
         let pipeline = super::pipeline(ctx, "specular")?;
         Ok(GpuSources {
             all,
             sun: sun_buf,
             sun_count: sun.len() as u32,
+            sparse: tree_buf,
             pipeline,
         })
     }
 }
 
-/// One dispatch set: every face of a cube of `size`, each tile summed over its runs.
+/// One dispatch set: every face of a cube of `size`, each tile summed over its runs of
+/// the pyramid and its runs of the sparse tree.
 fn run_cube(
     ctx: &GpuContext,
     src: &GpuSources,
@@ -109,17 +125,28 @@ fn run_cube(
     a2: f32,
     c: f32,
     tile_runs: &TileRuns,
+    sparse_runs: &TileRuns,
 ) -> Result<Cubemap> {
     let tps = tiles_per_side(size);
-    let tiles = &tile_runs.tiles;
+    // One tile table and one run list for both: the pyramid's tiles first, then the
+    // sparse tree's (at 6 tps^2 + tile), their runs after the pyramid's.
+    let shift = tile_runs.runs.len() as u32;
+    let mut tiles = tile_runs.tiles.clone();
+    tiles.extend(
+        sparse_runs
+            .tiles
+            .iter()
+            .map(|&[a, b]| [a + shift, b + shift]),
+    );
     let mut runs = tile_runs.runs.clone();
+    runs.extend_from_slice(&sparse_runs.runs);
     // Bindings may not be empty.
     if runs.is_empty() {
         runs.push([0, 0]);
     }
     let face_bytes = u64::from(size) * u64::from(size) * 16;
     ctx.check_binding("one output face", face_bytes)?;
-    let tiles_buf = super::storage(ctx, "tile runs", tiles);
+    let tiles_buf = super::storage(ctx, "tile runs", &tiles);
     let runs_buf = super::storage(ctx, "runs", &runs);
     let out = super::output(ctx, "faces", 6 * face_bytes);
     let mut encoder = ctx
@@ -135,7 +162,7 @@ fn run_cube(
             size,
             tiles_per_side: tps,
             pad0: 0,
-            sun_count: src.sun_count,
+            pad1: 0,
             face,
             pad: 0,
         };
@@ -152,7 +179,7 @@ fn run_cube(
             &[
                 ubuf.as_entire_binding(),
                 src.all.as_entire_binding(),
-                src.sun.as_entire_binding(),
+                src.sparse.as_entire_binding(),
                 tiles_buf.as_entire_binding(),
                 runs_buf.as_entire_binding(),
                 wgpu::BindingResource::Buffer(face_out),
@@ -179,12 +206,22 @@ pub fn prefilter_level(
     ctx: &GpuContext,
     src: &GpuSources,
     pyramid: &SourcePyramid,
+    sparse: &SparseTree,
     level: &SpecularLevel,
     fast: &FastLevel,
 ) -> Result<Cubemap> {
     let runs = fast.tile_runs(level.size, pyramid.sizes());
+    let sparse_runs = sparse.tile_runs(level.size, level.alpha, fast.aggregate);
     let a2 = (level.alpha * level.alpha) as f32;
-    run_cube(ctx, src, level.size, a2, 0.5 * (1.0 - a2), &runs)
+    run_cube(
+        ctx,
+        src,
+        level.size,
+        a2,
+        0.5 * (1.0 - a2),
+        &runs,
+        &sparse_runs,
+    )
 }
 
 /// The irradiance (`backend::cpu::specular::irradiance` on the GPU): every texel of the
@@ -196,9 +233,11 @@ pub fn irradiance(
     ctx: &GpuContext,
     src: &GpuSources,
     pyramid: &SourcePyramid,
+    sparse: &SparseTree,
     size: u32,
     plan: &FastPlan,
 ) -> Result<Cubemap> {
     let runs = plan.irradiance_level().tile_runs(size, pyramid.sizes());
-    run_cube(ctx, src, size, 1.0, 0.0, &runs)
+    let sparse_runs = sparse.tile_runs(size, 1.0, plan.aggregate);
+    run_cube(ctx, src, size, 1.0, 0.0, &runs, &sparse_runs)
 }
