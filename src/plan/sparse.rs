@@ -120,16 +120,39 @@ pub fn kernel_over_peak(d: f64, alpha: f64) -> f64 {
 /// where K'(pi/2) / K(0) = (a2 / (a2 + c))^2.
 #[must_use]
 pub fn peak_error(spread: f64, shift: f64, radius: f64, near: f64, far: f64, alpha: f64) -> f64 {
-    let a2 = alpha * alpha;
     let top = FRAC_PI_2 - HORIZON_MARGIN;
-    let at = |d: f64| relative_error(spread, shift, alpha, d) * kernel_over_peak(d, alpha);
-    let smooth = at(near.clamp(0.0, top)).max(at(far.min(top)));
-    let kink = if far > top {
+    let (dn, df) = (near.clamp(0.0, top), far.min(top));
+    let (rn, rf) = (
+        relative_error(spread, shift, alpha, dn),
+        relative_error(spread, shift, alpha, df),
+    );
+    peak_from(rn, rf, dn, df, radius, far, alpha)
+}
+
+/// [`peak_error`] from the relative errors `rn`, `rf` at `dn`, `df` (the distances
+/// clamped below the horizon).
+fn peak_from(rn: f64, rf: f64, dn: f64, df: f64, radius: f64, far: f64, alpha: f64) -> f64 {
+    let a2 = alpha * alpha;
+    let smooth = (rn * kernel_over_peak(dn, alpha)).max(rf * kernel_over_peak(df, alpha));
+    let kink = if far > FRAC_PI_2 - HORIZON_MARGIN {
         (a2 / (a2 + 0.5 * (1.0 - a2))).powi(2) * radius
     } else {
         0.0
     };
     smooth + kink
+}
+
+/// Whether a tile whose (R, l) pairs with the cell `nd` are between `near` and `far`
+/// apart sums its aggregate: [`aggregate_error`] within `tolerance` where the cell is
+/// above the horizon of the whole tile, or [`peak_error`] within `PEAK_RATIO tolerance`
+/// (the relative errors computed once for both).
+fn takes_aggregate(nd: &Node, near: f64, far: f64, alpha: f64, tolerance: f64) -> bool {
+    let top = FRAC_PI_2 - HORIZON_MARGIN;
+    let (dn, df) = (near.clamp(0.0, top), far.min(top));
+    let rn = relative_error(nd.spread, nd.shift, alpha, dn);
+    let rf = relative_error(nd.spread, nd.shift, alpha, df);
+    (far <= top && rn.max(rf) <= tolerance)
+        || peak_from(rn, rf, dn, df, nd.radius, far, alpha) <= PEAK_RATIO * tolerance
 }
 
 impl SparseTree {
@@ -259,12 +282,8 @@ impl SparseTree {
                     }
                     // Within the tolerance of its own contribution everywhere in the tile,
                     // or far below its contribution at the lobe's peak.
-                    let smooth = tolerance > 0.0
-                        && ((far <= FRAC_PI_2 - HORIZON_MARGIN
-                            && aggregate_error(nd.spread, nd.shift, near, far, alpha)
-                                <= tolerance)
-                            || peak_error(nd.spread, nd.shift, nd.radius, near, far, alpha)
-                                <= PEAK_RATIO * tolerance);
+                    let smooth =
+                        tolerance > 0.0 && takes_aggregate(nd, near, far, alpha, tolerance);
                     let [c0, c1] = nd.children;
                     if smooth {
                         push(agg + i, agg + i + 1);
