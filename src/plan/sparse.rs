@@ -11,7 +11,9 @@
 //! plan's tolerance (`FastKnobs::aggregate`) of the cell's own contribution everywhere
 //! in the tile, or under [`PEAK_RATIO`] times that of its contribution at the lobe's
 //! peak ([`peak_error`]: near the horizon, where the kernel is ~0 and a relative error
-//! meaningless); near the lobe it takes the texels themselves (exactly as before); a
+//! meaningless; both bounds looked up per lobe in an `ErrorTable` of 4096 distances,
+//! each cell holding the larger value at its ends); near the lobe it takes the texels
+//! themselves (exactly as before); a
 //! cell below the horizon of every texel of the tile is dropped (its kernel weight is
 //! exactly 0 there).
 #![allow(
@@ -92,6 +94,12 @@ pub fn aggregate_error(spread: f64, shift: f64, near: f64, far: f64, alpha: f64)
 
 /// [`aggregate_error`] at one distance `d` (< pi/2).
 fn relative_error(spread: f64, shift: f64, alpha: f64, d: f64) -> f64 {
+    let (first, second) = error_factors(alpha, d);
+    shift * first + 0.5 * (spread * spread + shift * shift) * second
+}
+
+/// |K'| / K and (|K_rr| + |K_tt|) / K at distance `d` (< pi/2) ([`aggregate_error`]).
+fn error_factors(alpha: f64, d: f64) -> (f64, f64) {
     let a2 = alpha * alpha;
     let c = 0.5 * (1.0 - a2);
     let (sin, cos) = d.sin_cos();
@@ -100,8 +108,7 @@ fn relative_error(spread: f64, shift: f64, alpha: f64, d: f64) -> f64 {
     let l1 = -sin / cos - 2.0 * c * sin / t;
     let l1p = -1.0 / (cos * cos) - 2.0 * c * (cos * t - c * sin * sin) / (t * t);
     let across = -1.0 - 2.0 * c * cos / t;
-    let second = (l1 * l1 + l1p).abs() + across.abs();
-    shift * l1.abs() + 0.5 * (spread * spread + shift * shift) * second
+    (l1.abs(), (l1 * l1 + l1p).abs() + across.abs())
 }
 
 /// The kernel at angle `d` over its peak, K(d) / K(0) (see [`aggregate_error`]).
@@ -142,17 +149,74 @@ fn peak_from(rn: f64, rf: f64, dn: f64, df: f64, radius: f64, far: f64, alpha: f
     smooth + kink
 }
 
-/// Whether a tile whose (R, l) pairs with the cell `nd` are between `near` and `far`
-/// apart sums its aggregate: [`aggregate_error`] within `tolerance` where the cell is
-/// above the horizon of the whole tile, or [`peak_error`] within `PEAK_RATIO tolerance`
-/// (the relative errors computed once for both).
-fn takes_aggregate(nd: &Node, near: f64, far: f64, alpha: f64, tolerance: f64) -> bool {
-    let top = FRAC_PI_2 - HORIZON_MARGIN;
-    let (dn, df) = (near.clamp(0.0, top), far.min(top));
-    let rn = relative_error(nd.spread, nd.shift, alpha, dn);
-    let rf = relative_error(nd.spread, nd.shift, alpha, df);
-    (far <= top && rn.max(rf) <= tolerance)
-        || peak_from(rn, rf, dn, df, nd.radius, far, alpha) <= PEAK_RATIO * tolerance
+/// [`relative_error`]'s two factors, alone and times [`kernel_over_peak`], for one lobe on a grid of
+/// distances from 0 to the horizon, each cell holding the larger value at its two ends
+/// (the functions are smooth on the scale of the lobe, the cells 1/4096 of pi/2): what
+/// a tile's cut looks up per cell of the tree instead of evaluating them.
+struct ErrorTable {
+    /// |K'| / K, per cell.
+    first: Vec<f64>,
+    /// (|K_rr| + |K_tt|) / K, per cell.
+    second: Vec<f64>,
+    /// The same two times K / K(0) (finite up to the horizon, where |K'| / K is not).
+    first_peak: Vec<f64>,
+    second_peak: Vec<f64>,
+    /// Cells per radian.
+    scale: f64,
+    /// The kink of max(cos d, 0) at the horizon, K'(pi/2) / K(0).
+    kink: f64,
+}
+
+impl ErrorTable {
+    const CELLS: usize = 4096;
+
+    fn new(alpha: f64) -> Self {
+        let top = FRAC_PI_2 - HORIZON_MARGIN;
+        let step = top / Self::CELLS as f64;
+        let ends: Vec<[f64; 4]> = (0..=Self::CELLS)
+            .map(|j| {
+                let d = (j as f64 * step).min(top);
+                let (first, second) = error_factors(alpha, d);
+                let k = kernel_over_peak(d, alpha);
+                [first, second, first * k, second * k]
+            })
+            .collect();
+        let cell =
+            |i: usize| -> Vec<f64> { ends.windows(2).map(|w| w[0][i].max(w[1][i])).collect() };
+        let a2 = alpha * alpha;
+        ErrorTable {
+            first: cell(0),
+            second: cell(1),
+            first_peak: cell(2),
+            second_peak: cell(3),
+            scale: 1.0 / step,
+            kink: (a2 / (a2 + 0.5 * (1.0 - a2))).powi(2),
+        }
+    }
+
+    /// Whether a tile whose (R, l) pairs with the cell `nd` are between `near` and `far`
+    /// apart sums its aggregate: [`aggregate_error`] within `tolerance` where the cell is
+    /// above the horizon of the whole tile, or [`peak_error`] within `PEAK_RATIO
+    /// tolerance`, both bounded from the table.
+    fn takes_aggregate(&self, nd: &Node, near: f64, far: f64, tolerance: f64) -> bool {
+        let top = FRAC_PI_2 - HORIZON_MARGIN;
+        let at = |d: f64| ((d.clamp(0.0, top) * self.scale) as usize).min(Self::CELLS - 1);
+        let (jn, jf) = (at(near), at(far));
+        // The second-order factor takes the shift's square too (relative_error).
+        let q = 0.5 * (nd.spread * nd.spread + nd.shift * nd.shift);
+        let rel = |j: usize| nd.shift * self.first[j] + q * self.second[j];
+        let (rn, rf) = (rel(jn), rel(jf));
+        if far <= top && rn.max(rf) <= tolerance {
+            return true;
+        }
+        let kink = if far > top {
+            self.kink * nd.radius
+        } else {
+            0.0
+        };
+        let peak = |j: usize| nd.shift * self.first_peak[j] + q * self.second_peak[j];
+        peak(jn).max(peak(jf)) + kink <= PEAK_RATIO * tolerance
+    }
 }
 
 impl SparseTree {
@@ -261,6 +325,7 @@ impl SparseTree {
     pub fn tile_runs(&self, size: u32, alpha: f64, tolerance: f64) -> TileRuns {
         let per_side = tiles_per_side(size);
         let agg = self.texel_count as u32;
+        let table = ErrorTable::new(alpha);
         let per_tile: Vec<Vec<[u32; 2]>> = (0..6 * per_side * per_side)
             .into_par_iter()
             .map(|k| {
@@ -282,8 +347,7 @@ impl SparseTree {
                     }
                     // Within the tolerance of its own contribution everywhere in the tile,
                     // or far below its contribution at the lobe's peak.
-                    let smooth =
-                        tolerance > 0.0 && takes_aggregate(nd, near, far, alpha, tolerance);
+                    let smooth = tolerance > 0.0 && table.takes_aggregate(nd, near, far, tolerance);
                     let [c0, c1] = nd.children;
                     if smooth {
                         push(agg + i, agg + i + 1);

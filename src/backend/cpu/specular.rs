@@ -165,14 +165,27 @@ fn resolve(main: &Acc, sparse: &Acc) -> [f32; 3] {
     }
 }
 
-/// One tile's sums: every texel of `dirs` over the `main` runs of `all` and the `bright`
-/// runs of `sparse`, compiled once per vector unit ([`VECTOR_UNIT`]).
+/// The texels of `runs` of `set`, in run order, as one set.
+fn gather(set: &SourceSet, runs: &[[u32; 2]]) -> SourceSet {
+    let mut out = SourceSet::default();
+    for &[lo, hi] in runs {
+        let (lo, hi) = (lo as usize, hi as usize);
+        for c in 0..3 {
+            out.dir[c].extend_from_slice(&set.dir[c][lo..hi]);
+            out.weighted[c].extend_from_slice(&set.weighted[c][lo..hi]);
+        }
+        out.omega.extend_from_slice(&set.omega[lo..hi]);
+    }
+    out
+}
+
+/// One tile's sums: every texel of `dirs` over the tile's pyramid texels `source` and
+/// its sparse terms `bright` (each gathered into one set), compiled once per vector unit
+/// ([`VECTOR_UNIT`]).
 struct TileSum<'a> {
     dirs: &'a [[f32; 3]],
-    all: &'a SourceSet,
-    main: &'a [[u32; 2]],
-    sparse: &'a SourceSet,
-    bright: &'a [[u32; 2]],
+    source: &'a SourceSet,
+    bright: &'a SourceSet,
     a2: f32,
     c: f32,
 }
@@ -192,13 +205,9 @@ impl pulp::WithSimd for TileSum<'_> {
                 c: self.c,
             };
             let mut acc = Acc::default();
-            for &[lo, hi] in self.main {
-                kernel.sum(self.all, lo as usize, hi as usize, &mut acc);
-            }
+            kernel.sum(self.source, 0, self.source.len(), &mut acc);
             let mut extra = Acc::default();
-            for &[lo, hi] in self.bright {
-                kernel.sum(self.sparse, lo as usize, hi as usize, &mut extra);
-            }
+            kernel.sum(self.bright, 0, self.bright.len(), &mut extra);
             out.push(resolve(&acc, &extra));
         }
         out
@@ -216,15 +225,17 @@ fn sum_runs(
     a2: f32,
     c: f32,
 ) -> Cubemap {
-    let all = pyramid.all();
     cube_from_tiles(size, |tile, dirs| {
-        let (main, bright) = (runs.of_tile(tile), sparse_runs.of_tile(tile));
+        // A tile's cuts are many short runs (the far rings' coarse texels, the cells'
+        // aggregates, leaves of <= 8 texels): gathered once per tile into one set each,
+        // its 64 texels sum them 8 lanes at a time instead of one by one in every run's
+        // remainder. The order (runs in plan order) is fixed, as the sums' order.
+        let source = gather(pyramid.all(), runs.of_tile(tile));
+        let bright = gather(&sparse.set, sparse_runs.of_tile(tile));
         VECTOR_UNIT.dispatch(TileSum {
             dirs,
-            all,
-            main,
-            sparse: &sparse.set,
-            bright,
+            source: &source,
+            bright: &bright,
             a2,
             c,
         })
