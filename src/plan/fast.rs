@@ -109,17 +109,19 @@ impl Preset {
     /// The preset's knobs.
     #[must_use]
     pub fn knobs(self) -> FastKnobs {
-        // Re-chosen with the bright-stratum metric on both probes
-        // (docs/bench/2026-12-15-2cpu-x86_64-sparse): draft stays the fast end, high the
-        // accurate end ("min-near=1" with 2 chords); the default is the knee
-        // "far-ratio=2" (the far field one level finer than before: worst specular
-        // rel-RMSE 0.113 % against 0.389 %, the studio's p99 0.80 % against 3.1 %, for 3 %
-        // more time, both 2048x1024 probes under 0.3 s). The sparse clusters' tolerance:
-        // at 1e-4 (high) no error of the front moves from summing every texel; at 1e-3
-        // the default's move by <= 0.006 points, at 4e-3 (draft) by <= 0.02.
+        // Re-chosen with the far rings and the bright-stratum metric
+        // (docs/bench/2026-12-15-2cpu-x86_64-rings, its errors; its times were taken on a
+        // machine shared with other jobs, so the cost is also counted as kernel
+        // evaluations, which do not depend on the load): draft stays the fast end (72 M
+        // evaluations at face 256), default is the point "cone=2" (154 M against 245 M
+        // for the previous default, worst mip 0.11-0.12 % on the sunset probe, every mip
+        // under 1 %), high stays the accurate end ("min-near=1" with 2 chords).
+        // The sparse clusters' tolerance: at 1e-4 (high) no error of the front moves
+        // from summing every texel; at 1e-3 the default's move by <= 0.006 points, at
+        // 4e-3 (draft) by <= 0.02 (docs/bench/2026-12-15-2cpu-x86_64-sparse).
         let (per_lobe, cone_lobes, far_ratio, min_near_ratio, segments, aggregate) = match self {
             Preset::Draft => (2.0, 2.0, 8, 0.0, 1, 4e-3),
-            Preset::Default => (4.0, 2.0, 2, 0.5, 1, 1e-3),
+            Preset::Default => (4.0, 2.0, 4, 0.5, 1, 1e-3),
             Preset::High => (4.0, 3.0, 4, 1.0, 2, 1e-4),
         };
         FastKnobs {
