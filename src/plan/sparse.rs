@@ -580,4 +580,43 @@ mod tests {
         }
         assert!(aggregated > 1000, "the cut aggregates ({aggregated} terms)");
     }
+
+    /// The table's decision never takes an aggregate the exact bounds would refuse (up
+    /// to the cells' resolution: 1 % of slack on the bound).
+    #[test]
+    fn the_table_is_as_strict_as_the_bounds() {
+        let mut taken = 0;
+        for alpha in [0.0625, 0.25, 0.5625, 1.0] {
+            let table = ErrorTable::new(alpha);
+            for k in 0..4000u32 {
+                let f = |m: u32, n: u32| f64::from((k * m + n) % 1000) / 1000.0;
+                let nd = Node {
+                    dir: DVec3::Z,
+                    radius: 0.05 * f(7, 3),
+                    spread: 0.02 * f(13, 5),
+                    shift: 0.002 * f(17, 11),
+                    texels: [0, 0],
+                    children: [0, 0],
+                };
+                // A tile's centre at d from the cell's mean, the tile's radius plus the
+                // cell's r: the pairs are between d - r and d + r apart.
+                let (d, r) = (1.6 * f(31, 7), nd.radius + 0.1 * f(37, 1));
+                let (near, far) = (d - r, d + r);
+                let tolerance = [1e-4, 1e-3, 4e-3][(k % 3) as usize];
+                if !table.takes_aggregate(&nd, near, far, tolerance) {
+                    continue;
+                }
+                taken += 1;
+                let smooth = far <= FRAC_PI_2 - HORIZON_MARGIN
+                    && aggregate_error(nd.spread, nd.shift, near, far, alpha) <= 1.01 * tolerance;
+                let peak = peak_error(nd.spread, nd.shift, nd.radius, near, far, alpha)
+                    <= 1.01 * PEAK_RATIO * tolerance;
+                assert!(
+                    smooth || peak,
+                    "alpha {alpha}, {nd:?}, near {near}, far {far}"
+                );
+            }
+        }
+        assert!(taken > 500, "{taken}");
+    }
 }
