@@ -153,6 +153,31 @@ fn help_shows_defaults() {
     );
 }
 
+/// The parallel parts a constant probe does not reach (the EXR's chunks decoded in
+/// batches whose size follows the thread count, the sparse tree's cut and the gathered
+/// sums) give the same bytes for 1, 2 and 3 threads on a probe with 4096 bright texels.
+#[test]
+fn a_probe_with_a_sparse_set_bakes_the_same_for_every_thread_count() {
+    let dir = util::test_dir("cli_threads_sparse");
+    let probe = util::testdata("blender_studio.exr");
+    let run = |threads: &str| {
+        let out = dir.join(format!("t{threads}"));
+        let o = Command::new(env!("CARGO_BIN_EXE_iblbake"))
+            .args(["bake", probe.to_str().unwrap(), "--size", "64"])
+            .args(["--irradiance-size", "8", "--outputs", "specular,irradiance"])
+            .args(["--backend", "cpu", "-o", out.to_str().unwrap()])
+            .env("RAYON_NUM_THREADS", threads)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        ["specular.ktx2", "irradiance.ktx2"].map(|n| std::fs::read(out.join(n)).unwrap())
+    };
+    let one = run("1");
+    for threads in ["2", "3"] {
+        assert!(run(threads) == one, "{threads} threads differ from 1");
+    }
+}
+
 #[test]
 fn bake_writes_every_output_valid_and_deterministic() {
     let dir = util::test_dir("cli_bake");
