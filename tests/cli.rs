@@ -155,18 +155,34 @@ fn help_shows_defaults() {
 
 /// The parallel parts a constant probe does not reach (the EXR's chunks decoded in
 /// batches whose size follows the thread count, the sparse tree's cut and the gathered
-/// sums) give the same bytes for 1, 2 and 3 threads on a probe with 4096 bright texels.
+/// sums) give the same bytes for 1, 2 and 3 threads, on a 512 x 256 EXR of 32 RLE tiles
+/// (64 x 64, so 1, 2 and 3 threads decode in batches of 4, 8 and 12) with a sun and two
+/// bright panels (2019 sparse texels).
 #[test]
 fn a_probe_with_a_sparse_set_bakes_the_same_for_every_thread_count() {
     let dir = util::test_dir("cli_threads_sparse");
-    let probe = util::testdata("blender_studio.exr");
+    write_probe(&dir.join("sun.exr"), 512, 256, |x, y| {
+        let (u, v) = (x as f32 / 512.0, y as f32 / 256.0);
+        let sun = (u - 0.3).powi(2) + (v - 0.3).powi(2) < 2e-4;
+        let panel =
+            (0.6..0.7).contains(&u) && ((0.2..0.3).contains(&v) || (0.5..0.55).contains(&v));
+        let sky = [0.2 + 0.5 * v, 0.3 + 0.2 * u, 0.6];
+        if sun {
+            [5e4, 4e4, 3e4]
+        } else if panel {
+            [3e3 + 1e3 * u, 3e3, 2.8e3]
+        } else {
+            sky
+        }
+    });
     let run = |threads: &str| {
         let out = dir.join(format!("t{threads}"));
         let o = Command::new(env!("CARGO_BIN_EXE_iblbake"))
-            .args(["bake", probe.to_str().unwrap(), "--size", "64"])
+            .args(["bake", "sun.exr", "--size", "64"])
             .args(["--irradiance-size", "8", "--outputs", "specular,irradiance"])
             .args(["--backend", "cpu", "-o", out.to_str().unwrap()])
             .env("RAYON_NUM_THREADS", threads)
+            .current_dir(&dir)
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", stderr(&o));
