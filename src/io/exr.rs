@@ -45,11 +45,9 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Equirect> {
         err(format!("{place}: {why}"))
     };
     let chunks = exr::block::read(Cursor::new(bytes), false).map_err(|e| exr_err("header", e))?;
-    let layer = chunks.headers().iter().position(has_rgb);
-    let (Some(layer), Some(layout)) = (
-        layer,
-        layer.and_then(|l| RgbLayout::of(&chunks.headers()[l])),
-    ) else {
+    let Some((layer, layout)) = (chunks.headers().iter().enumerate())
+        .find_map(|(k, h)| RgbLayout::of(h).map(|layout| (k, layout)))
+    else {
         return Err(err(
             "pixel data: no flat layer has R, G and B channels".into()
         ));
@@ -114,7 +112,11 @@ struct RgbLayout {
 }
 
 impl RgbLayout {
+    /// The layout of a flat layer with channels named exactly R, G and B (else `None`).
     fn of(header: &exr::meta::header::Header) -> Option<Self> {
+        if header.deep {
+            return None;
+        }
         let find = |name: &str| {
             header
                 .channels
@@ -296,16 +298,6 @@ impl Blocks<'_> {
 
 /// At most this many bytes of decompressed blocks per batch of [`Blocks::decode_rows`].
 const BATCH_BYTES: usize = 8 << 20;
-
-/// Whether `exr`'s `rgba_channels` reader can read this header: flat, with channels
-/// named exactly R, G and B.
-fn has_rgb(header: &exr::meta::header::Header) -> bool {
-    let names = &header.channels.list;
-    !header.deep
-        && ["R", "G", "B"]
-            .iter()
-            .all(|n| names.iter().any(|c| c.name == **n))
-}
 
 /// The limits (module [`limits`]) for the layer about to be read, from its header alone.
 fn check_layer(
