@@ -8,7 +8,7 @@ pub mod cpu;
 pub mod gpu;
 
 use crate::plan::charlie::{CharlieLevel, RingCell};
-use crate::plan::fast::{AreaRule, FastLevel, FastPlan};
+use crate::plan::fast::{AreaRule, FastLevel, FastPlan, KernelCut};
 use crate::plan::lut::LutPlan;
 use crate::plan::settings::Quality;
 use crate::plan::source::{SourcePyramid, SourceSet};
@@ -253,23 +253,8 @@ impl Backend {
         level: &SpecularLevel,
         fast: &FastLevel,
     ) -> Result<Cubemap> {
-        match self {
-            Backend::Cpu => Ok(cpu::specular::prefilter_level(
-                src.pyramid,
-                src.sparse,
-                level,
-                fast,
-            )),
-            #[cfg(feature = "gpu")]
-            Backend::Gpu(ctx) => gpu::specular::prefilter_level(
-                ctx,
-                src.resident()?,
-                src.pyramid,
-                src.sparse,
-                level,
-                fast,
-            ),
-        }
+        let cut = KernelCut::specular(level, fast, src.pyramid.sizes(), src.sparse);
+        self.sum_cut(src, &cut)
     }
 
     /// One mip of the Charlie (sheen) cube (`plan::charlie`): mips >= 1 from the
@@ -310,17 +295,16 @@ impl Backend {
     /// # Errors
     /// [`Error::Gpu`] if the device fails or a limit is exceeded.
     pub fn irradiance(&self, src: &Sources<'_>, size: u32, plan: &FastPlan) -> Result<Cubemap> {
+        let cut = KernelCut::irradiance(size, plan, src.pyramid.sizes(), src.sparse);
+        self.sum_cut(src, &cut)
+    }
+
+    /// One cube of the fast path: the kernel over `cut`'s runs, on this backend.
+    fn sum_cut(&self, src: &Sources<'_>, cut: &KernelCut) -> Result<Cubemap> {
         match self {
-            Backend::Cpu => Ok(cpu::specular::irradiance(
-                src.pyramid,
-                src.sparse,
-                size,
-                plan,
-            )),
+            Backend::Cpu => Ok(cpu::specular::sum_cut(src.pyramid, src.sparse, cut)),
             #[cfg(feature = "gpu")]
-            Backend::Gpu(ctx) => {
-                gpu::specular::irradiance(ctx, src.resident()?, src.pyramid, src.sparse, size, plan)
-            }
+            Backend::Gpu(ctx) => gpu::specular::sum_cut(ctx, src.resident()?, cut),
         }
     }
 

@@ -10,7 +10,8 @@
 //! The brightest probe texels (a sun) are taken out of the source and summed exactly at
 //! the probe's own resolution, so no firefly or lost energy comes from them.
 
-use crate::plan::specular::SpecularPlan;
+use crate::plan::sparse::SparseTree;
+use crate::plan::specular::{SpecularLevel, SpecularPlan};
 // The tile machinery, shared with `plan::sparse` and `plan::charlie`.
 pub use crate::plan::tiles::{
     level_offsets, quadtree_runs, size_index, source_index, tiles_per_side, Cut, TileRuns, TILE,
@@ -264,6 +265,57 @@ impl FastLevel {
                 }
             }
         })
+    }
+}
+
+/// What a backend's kernel sums for one cube of the fast path, decided once here for
+/// both backends: the face size, the kernel's constants (GGX: a2 = alpha^2,
+/// c = (1 - a2) / 2; the irradiance's clamped cosine: a2 = 1, c = 0) and per output tile
+/// its runs of the source pyramid and of the sparse tree.
+#[derive(Clone, Debug)]
+pub struct KernelCut {
+    /// Output face size.
+    pub size: u32,
+    /// The kernel's a2.
+    pub a2: f32,
+    /// The kernel's c.
+    pub c: f32,
+    /// Per tile, its runs of the pyramid (`FastLevel::tile_runs`).
+    pub pyramid: TileRuns,
+    /// Per tile, its runs of the sparse tree (`SparseTree::tile_runs`).
+    pub sparse: TileRuns,
+}
+
+impl KernelCut {
+    /// A specular mip >= 1 at its face size `level.size`, over a pyramid of face sizes
+    /// `sizes`.
+    #[must_use]
+    pub fn specular(
+        level: &SpecularLevel,
+        fast: &FastLevel,
+        sizes: &[u32],
+        tree: &SparseTree,
+    ) -> Self {
+        let a2 = (level.alpha * level.alpha) as f32;
+        KernelCut {
+            size: level.size,
+            a2,
+            c: 0.5 * (1.0 - a2),
+            pyramid: fast.tile_runs(level.size, sizes),
+            sparse: tree.tile_runs(level.size, level.alpha, fast.aggregate),
+        }
+    }
+
+    /// The irradiance cube of face `size` ([`FastPlan::irradiance_level`]).
+    #[must_use]
+    pub fn irradiance(size: u32, plan: &FastPlan, sizes: &[u32], tree: &SparseTree) -> Self {
+        KernelCut {
+            size,
+            a2: 1.0,
+            c: 0.0,
+            pyramid: plan.irradiance_level().tile_runs(size, sizes),
+            sparse: tree.tile_runs(size, 1.0, plan.aggregate),
+        }
     }
 }
 

@@ -13,7 +13,7 @@
 
 use crate::backend::cpu::resample::area_resample_masked;
 use crate::math::direction::{cube_texel_direction, CubeFace};
-use crate::plan::fast::{tiles_per_side, AreaRule, FastLevel, FastPlan, TileRuns, TILE};
+use crate::plan::fast::{tiles_per_side, AreaRule, FastLevel, FastPlan, KernelCut, TILE};
 use crate::plan::source::{SourcePyramid, SourceSet};
 use crate::plan::sparse::SparseTree;
 use crate::plan::specular::SpecularLevel;
@@ -214,36 +214,27 @@ impl pulp::WithSimd for TileSum<'_> {
     }
 }
 
-/// Sums every tile's runs of the pyramid and its runs of the sparse tree
-/// (`SparseTree::tile_runs`) with the kernel of `a2`, `c` into a cube of `size`.
-fn sum_runs(
-    pyramid: &SourcePyramid,
-    sparse: &SparseTree,
-    size: u32,
-    runs: &TileRuns,
-    sparse_runs: &TileRuns,
-    a2: f32,
-    c: f32,
-) -> Cubemap {
-    cube_from_tiles(size, |tile, dirs| {
+/// Sums every tile's runs of the pyramid and of the sparse tree (`cut`) into a cube.
+#[must_use]
+pub fn sum_cut(pyramid: &SourcePyramid, sparse: &SparseTree, cut: &KernelCut) -> Cubemap {
+    cube_from_tiles(cut.size, |tile, dirs| {
         // A tile's cuts are many short runs (the far rings' coarse texels, the cells'
         // aggregates, leaves of <= 8 texels): gathered once per tile into one set each,
         // its 64 texels sum them 8 lanes at a time instead of one by one in every run's
         // remainder. The order (runs in plan order) is fixed, as the sums' order.
-        let source = gather(pyramid.all(), runs.of_tile(tile));
-        let bright = gather(&sparse.set, sparse_runs.of_tile(tile));
+        let source = gather(pyramid.all(), cut.pyramid.of_tile(tile));
+        let bright = gather(&sparse.set, cut.sparse.of_tile(tile));
         VECTOR_UNIT.dispatch(TileSum {
             dirs,
             source: &source,
             bright: &bright,
-            a2,
-            c,
+            a2: cut.a2,
+            c: cut.c,
         })
     })
 }
 
-/// One specular mip >= 1 by the fast plan: every tile sums its quadtree cut of the
-/// pyramid (`FastLevel::tile_runs`).
+/// One specular mip >= 1 by the fast plan ([`KernelCut::specular`]).
 #[must_use]
 pub fn prefilter_level(
     pyramid: &SourcePyramid,
@@ -251,22 +242,13 @@ pub fn prefilter_level(
     level: &SpecularLevel,
     fast: &FastLevel,
 ) -> Cubemap {
-    let runs = fast.tile_runs(level.size, pyramid.sizes());
-    let sparse_runs = sparse.tile_runs(level.size, level.alpha, fast.aggregate);
-    let a2 = (level.alpha * level.alpha) as f32;
-    sum_runs(
-        pyramid,
-        sparse,
-        level.size,
-        &runs,
-        &sparse_runs,
-        a2,
-        0.5 * (1.0 - a2),
-    )
+    let cut = KernelCut::specular(level, fast, pyramid.sizes(), sparse);
+    sum_cut(pyramid, sparse, &cut)
 }
 
-/// Irradiance by the fast plan: the clamped cosine over the hemisphere of the remainder
-/// at `plan.irradiance_source`, plus the sparse set, normalised by the remainder's weight.
+/// Irradiance by the fast plan ([`KernelCut::irradiance`]): the clamped cosine over the
+/// hemisphere of the remainder at `plan.irradiance_source`, plus the sparse set,
+/// normalised by the remainder's weight.
 #[must_use]
 pub fn irradiance(
     pyramid: &SourcePyramid,
@@ -274,9 +256,8 @@ pub fn irradiance(
     size: u32,
     plan: &FastPlan,
 ) -> Cubemap {
-    let runs = plan.irradiance_level().tile_runs(size, pyramid.sizes());
-    let sparse_runs = sparse.tile_runs(size, 1.0, plan.aggregate);
-    sum_runs(pyramid, sparse, size, &runs, &sparse_runs, 1.0, 0.0)
+    let cut = KernelCut::irradiance(size, plan, pyramid.sizes(), sparse);
+    sum_cut(pyramid, sparse, &cut)
 }
 
 #[cfg(test)]

@@ -4,10 +4,9 @@
 //! only the finished faces are read back.
 
 use crate::backend::gpu::GpuContext;
-use crate::plan::fast::{tiles_per_side, FastLevel, FastPlan, TileRuns};
+use crate::plan::fast::{tiles_per_side, KernelCut};
 use crate::plan::source::{SourcePyramid, SourceSet};
 use crate::plan::sparse::SparseTree;
-use crate::plan::specular::SpecularLevel;
 use crate::texture::Cubemap;
 use crate::Result;
 
@@ -116,30 +115,26 @@ impl GpuSources {
     }
 }
 
-/// One dispatch set: every face of a cube of `size`, each tile summed over its runs of
-/// the pyramid and its runs of the sparse tree.
-fn run_cube(
-    ctx: &GpuContext,
-    src: &GpuSources,
-    size: u32,
-    a2: f32,
-    c: f32,
-    tile_runs: &TileRuns,
-    sparse_runs: &TileRuns,
-) -> Result<Cubemap> {
+/// One dispatch set: every face of the cube of `cut`, each tile summed over its runs of
+/// the pyramid and of the sparse tree (`backend::cpu::specular::sum_cut` on the GPU).
+///
+/// # Errors
+/// [`Error::Gpu`] if the device fails or a limit is exceeded.
+pub fn sum_cut(ctx: &GpuContext, src: &GpuSources, cut: &KernelCut) -> Result<Cubemap> {
+    let (size, a2, c) = (cut.size, cut.a2, cut.c);
     let tps = tiles_per_side(size);
     // One tile table and one run list for both: the pyramid's tiles first, then the
     // sparse tree's (at 6 tps^2 + tile), their runs after the pyramid's.
-    let shift = tile_runs.runs.len() as u32;
-    let mut tiles = tile_runs.tiles.clone();
+    let shift = cut.pyramid.runs.len() as u32;
+    let mut tiles = cut.pyramid.tiles.clone();
     tiles.extend(
-        sparse_runs
+        cut.sparse
             .tiles
             .iter()
             .map(|&[a, b]| [a + shift, b + shift]),
     );
-    let mut runs = tile_runs.runs.clone();
-    runs.extend_from_slice(&sparse_runs.runs);
+    let mut runs = cut.pyramid.runs.clone();
+    runs.extend_from_slice(&cut.sparse.runs);
     // Bindings may not be empty.
     if runs.is_empty() {
         runs.push([0, 0]);
@@ -196,48 +191,4 @@ fn run_cube(
         texels: values.iter().map(|v| [v[0], v[1], v[2]]).collect(),
     };
     Ok(cube)
-}
-
-/// One specular mip >= 1 (`backend::cpu::specular::prefilter_level` on the GPU).
-///
-/// # Errors
-/// [`Error::Gpu`] if the device fails or a limit is exceeded.
-pub fn prefilter_level(
-    ctx: &GpuContext,
-    src: &GpuSources,
-    pyramid: &SourcePyramid,
-    sparse: &SparseTree,
-    level: &SpecularLevel,
-    fast: &FastLevel,
-) -> Result<Cubemap> {
-    let runs = fast.tile_runs(level.size, pyramid.sizes());
-    let sparse_runs = sparse.tile_runs(level.size, level.alpha, fast.aggregate);
-    let a2 = (level.alpha * level.alpha) as f32;
-    run_cube(
-        ctx,
-        src,
-        level.size,
-        a2,
-        0.5 * (1.0 - a2),
-        &runs,
-        &sparse_runs,
-    )
-}
-
-/// The irradiance (`backend::cpu::specular::irradiance` on the GPU): every texel of the
-/// irradiance source is far, nothing is near.
-///
-/// # Errors
-/// [`Error::Gpu`] if the device fails or a limit is exceeded.
-pub fn irradiance(
-    ctx: &GpuContext,
-    src: &GpuSources,
-    pyramid: &SourcePyramid,
-    sparse: &SparseTree,
-    size: u32,
-    plan: &FastPlan,
-) -> Result<Cubemap> {
-    let runs = plan.irradiance_level().tile_runs(size, pyramid.sizes());
-    let sparse_runs = sparse.tile_runs(size, 1.0, plan.aggregate);
-    run_cube(ctx, src, size, 1.0, 0.0, &runs, &sparse_runs)
 }
