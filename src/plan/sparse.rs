@@ -83,8 +83,8 @@ pub struct SparseTree {
 /// gradient across the cell).
 ///
 /// The luminance mean cancels the first-order term of the luminance; a channel keeps
-/// `shift` |K'| / K (and its own second-order term). The second-order term is at most spread^2 / 2 (|K_rr| + |K_tt|) / K,
-/// with K_rr = K'' along the arc to R and K_tt = K' cot d across it (the Laplacian on the
+/// `shift` |K'| / K (and its own second-order term). The second-order term is at most
+/// spread^2 / 2 (|K_rr| + |K_tt|) / K, with K_rr = K'' along the arc to R and K_tt = K' cot d across it (the Laplacian on the
 /// sphere). Both are taken at `near` and at `far`, the larger.
 #[must_use]
 pub fn aggregate_error(spread: f64, shift: f64, near: f64, far: f64, alpha: f64) -> f64 {
@@ -128,29 +128,25 @@ pub fn kernel_over_peak(d: f64, alpha: f64) -> f64 {
 #[must_use]
 pub fn peak_error(spread: f64, shift: f64, radius: f64, near: f64, far: f64, alpha: f64) -> f64 {
     let top = FRAC_PI_2 - HORIZON_MARGIN;
-    let (dn, df) = (near.clamp(0.0, top), far.min(top));
-    let (rn, rf) = (
-        relative_error(spread, shift, alpha, dn),
-        relative_error(spread, shift, alpha, df),
-    );
-    peak_from(rn, rf, dn, df, radius, far, alpha)
-}
-
-/// [`peak_error`] from the relative errors `rn`, `rf` at `dn`, `df` (the distances
-/// clamped below the horizon).
-fn peak_from(rn: f64, rf: f64, dn: f64, df: f64, radius: f64, far: f64, alpha: f64) -> f64 {
-    let a2 = alpha * alpha;
-    let smooth = (rn * kernel_over_peak(dn, alpha)).max(rf * kernel_over_peak(df, alpha));
-    let kink = if far > FRAC_PI_2 - HORIZON_MARGIN {
-        (a2 / (a2 + 0.5 * (1.0 - a2))).powi(2) * radius
+    let at = |d: f64| relative_error(spread, shift, alpha, d) * kernel_over_peak(d, alpha);
+    let smooth = at(near.clamp(0.0, top)).max(at(far.min(top)));
+    let kink = if far > top {
+        kink_slope(alpha) * radius
     } else {
         0.0
     };
     smooth + kink
 }
 
-/// [`relative_error`]'s two factors, alone and times [`kernel_over_peak`], for one lobe on a grid of
-/// distances from 0 to the horizon, each cell holding the larger value at its two ends
+/// K'(pi/2) / K(0) = (a2 / (a2 + c))^2: the slope of max(cos d, 0) at the horizon over
+/// the kernel's peak ([`peak_error`]).
+fn kink_slope(alpha: f64) -> f64 {
+    let a2 = alpha * alpha;
+    (a2 / (a2 + 0.5 * (1.0 - a2))).powi(2)
+}
+
+/// [`relative_error`]'s two factors, alone and times [`kernel_over_peak`], for one lobe
+/// on a grid of distances from 0 to the horizon, each cell holding the larger value at its two ends
 /// (the functions are smooth on the scale of the lobe, the cells 1/4096 of pi/2): what
 /// a tile's cut looks up per cell of the tree instead of evaluating them.
 struct ErrorTable {
@@ -183,14 +179,13 @@ impl ErrorTable {
             .collect();
         let cell =
             |i: usize| -> Vec<f64> { ends.windows(2).map(|w| w[0][i].max(w[1][i])).collect() };
-        let a2 = alpha * alpha;
         ErrorTable {
             first: cell(0),
             second: cell(1),
             first_peak: cell(2),
             second_peak: cell(3),
             scale: 1.0 / step,
-            kink: (a2 / (a2 + 0.5 * (1.0 - a2))).powi(2),
+            kink: kink_slope(alpha),
         }
     }
 
