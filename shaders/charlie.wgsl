@@ -1,12 +1,13 @@
 // The Charlie (sheen) prefilter (src/backend/cpu/charlie.rs; plan and definition in
 // src/plan/charlie.rs). Mips >= 1: per output texel r, sum over the plan's pyramid
 // level of K(mu) (radiance x dw) / sum K(mu) dw, K(mu) = max(mu, 0) (1 - mu)^half_k,
-// mu = r.l, the sparse bright set added to the numerator. Mip 0 (ring = 1): the mean
+// mu = r.l, the sparse bright set added to the numerator (or, with tiles_per_side =
+// 0, the sparse set alone over the kernel's exact normalisation). Mip 0 (ring = 1): the mean
 // of level 0 along the great circle perpendicular to r (the frame of the Sample
 // Renderer's generateTBN): the rest (level 0 without the sparse set) at points,
-// nearest texel, plus each ring cell's sparse radiance times the circle's exact angle
-// inside it / 2 pi (ring_arc). One invocation per output texel, one dispatch per
-// face.
+// nearest texel (none: count = 0), plus each ring cell's sparse radiance times the
+// circle's exact angle inside it / 2 pi (ring_arc). One invocation per output texel,
+// one dispatch per face.
 
 // Keep in sync: backend::gpu::charlie::Params (#[repr(C)], 32 bytes).
 struct Params {
@@ -21,7 +22,8 @@ struct Params {
     ring: u32,
     // Face size of the ring's rest.
     top_size: u32,
-    // Output tiles per face side (mips >= 1, plan::fast::tiles_per_side).
+    // Output tiles per face side (mips >= 1, plan::fast::tiles_per_side); 0 for the
+    // sparse set's part alone (plan::charlie::CharliePart::Sun).
     tiles_per_side: u32,
 }
 
@@ -132,7 +134,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
         let t = normalize(cross(up, r));
         let b = cross(r, t);
-        let step = 6.28318530717959 / f32(params.count);
+        let step = 6.28318530717959 / f32(max(params.count, 1u));
         // backend::cpu::charlie::ring_texel: rotated point to point, re-seeded every
         // RING_RESEED (plan::charlie) points.
         let ss = sin(step);
@@ -152,7 +154,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             s = s1;
             acc = acc + top[lookup_index(d, params.top_size)].xyz;
         }
-        var ring = acc / f32(params.count);
+        var ring = acc / f32(max(params.count, 1u));
         for (var k = 0u; k < params.sun_count; k = k + 1u) {
             let c = cells[6u * k];
             if (abs(dot(r, c.xyz)) > c.w) {
@@ -165,17 +167,22 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     var num = vec3<f32>(0.0);
     var den = 0.0;
-    let t = min(TILE, n);
-    let tile = (params.face * params.tiles_per_side + (gid.x / n) / t) * params.tiles_per_side
-        + (gid.x % n) / t;
-    let tr = tile_runs[tile];
-    for (var q = tr.x; q < tr.y; q = q + 1u) {
-        let run = runs[q];
-        for (var k = run.x; k < run.y; k = k + 1u) {
-            let s = src[k];
-            let w = kernel(dot(r, s.dir_omega.xyz));
-            den = den + w * s.dir_omega.w;
-            num = num + w * s.weighted.xyz;
+    if (params.tiles_per_side == 0u) {
+        // plan::charlie::kernel_norm: 2 pi / ((h + 1)(h + 2)).
+        den = TAU / ((params.half_k + 1.0) * (params.half_k + 2.0));
+    } else {
+        let t = min(TILE, n);
+        let tile = (params.face * params.tiles_per_side + (gid.x / n) / t)
+            * params.tiles_per_side + (gid.x % n) / t;
+        let tr = tile_runs[tile];
+        for (var q = tr.x; q < tr.y; q = q + 1u) {
+            let run = runs[q];
+            for (var k = run.x; k < run.y; k = k + 1u) {
+                let s = src[k];
+                let w = kernel(dot(r, s.dir_omega.xyz));
+                den = den + w * s.dir_omega.w;
+                num = num + w * s.weighted.xyz;
+            }
         }
     }
     for (var k = 0u; k < params.sun_count; k = k + 1u) {

@@ -6,15 +6,14 @@
 
 use crate::gpu::probe_from;
 use iblbake::backend::Backend;
+use iblbake::bench::charlie::CharlieReference;
 use iblbake::compare::cube_error;
-use iblbake::math::direction::{direction_to_cube_texel, equirect_texel_direction, CubeFace};
 use iblbake::math::solid_angle::equirect_texel_solid_angle;
-use iblbake::plan::charlie::{kernel, ring_cells, CharliePlan};
+use iblbake::plan::charlie::{ring_cells, CharliePlan};
 use iblbake::plan::fast::{FastPlan, Preset};
 use iblbake::plan::source::split_sun;
 use iblbake::plan::specular::{RoughnessMapping, SpecularPlan};
 use iblbake::texture::{Cubemap, Equirect};
-use rayon::prelude::*;
 
 /// Every Charlie mip of `probe` as the bake computes it (face `face` down to 8).
 fn charlie_products(probe: &Equirect, face: u32, backend: &Backend) -> Vec<Cubemap> {
@@ -40,83 +39,6 @@ fn charlie_products(probe: &Equirect, face: u32, backend: &Backend) -> Vec<Cubem
         .collect()
 }
 
-/// The mean of the cube `top` along the great circle perpendicular to `r`, exactly for
-/// the piecewise-constant cube: the circle's crossings with every grid line of every
-/// face (each a plane through the origin), sorted, and each piece's value (its
-/// midpoint's texel) times its angle (f64).
-fn exact_ring(top: &Cubemap, r: glam::DVec3) -> [f64; 3] {
-    use std::f64::consts::{PI, TAU};
-    let n = top.size;
-    let t = r.any_orthonormal_vector();
-    let b = r.cross(t);
-    let mut cuts = vec![0.0, TAU];
-    for face in CubeFace::ALL {
-        let o = face.direction(0.0, 0.0);
-        let (u, v) = (face.direction(1.0, 0.0) - o, face.direction(0.0, 1.0) - o);
-        for k in 0..=n {
-            let c = 2.0 * f64::from(k) / f64::from(n) - 1.0;
-            for q in [u - c * o, v - c * o] {
-                let a = (-q.dot(t)).atan2(q.dot(b));
-                cuts.push(a.rem_euclid(TAU));
-                cuts.push((a + PI).rem_euclid(TAU));
-            }
-        }
-    }
-    cuts.sort_by(f64::total_cmp);
-    let mut acc = [0.0f64; 3];
-    for p in cuts.windows(2) {
-        let (a0, a1) = (p[0], p[1]);
-        if a1 <= a0 {
-            continue;
-        }
-        let m = 0.5 * (a0 + a1);
-        let (f, i, j) = direction_to_cube_texel(t * m.cos() + b * m.sin(), n);
-        let l = top.get(f, i, j);
-        for c in 0..3 {
-            acc[c] += f64::from(l[c]) * (a1 - a0);
-        }
-    }
-    acc.map(|v| v / TAU)
-}
-
-/// The brute-force Charlie mip of roughness `r` at face `size` (f64): mips >= 1 over
-/// every probe texel; mip 0 (the limit r -> 0+) the exact ring mean ([`exact_ring`]) on
-/// `top`, the level-0 reference (the probe box-filtered by the bench's fine rule).
-fn reference(probe: &Equirect, top: &Cubemap, size: u32, r: f64) -> Cubemap {
-    let (w, h) = (probe.width, probe.height);
-    let dirs: Vec<(glam::DVec3, f64, [f64; 3])> = (0..h)
-        .flat_map(|y| (0..w).map(move |x| (x, y)))
-        .map(|(x, y)| {
-            (
-                equirect_texel_direction(x, y, w, h),
-                equirect_texel_solid_angle(y, w, h),
-                probe.texel((y * w + x) as usize).map(f64::from),
-            )
-        })
-        .collect();
-    let texels = Cubemap::texel_directions(size)
-        .collect::<Vec<_>>()
-        .into_par_iter()
-        .map(|(_, _, _, rd)| {
-            let mut num = [0.0f64; 3];
-            let mut den = 0.0;
-            if r == 0.0 {
-                return exact_ring(top, rd).map(|v| v as f32);
-            } else {
-                for (l, omega, rad) in &dirs {
-                    let k = kernel(rd.dot(*l), r * r) * omega;
-                    for c in 0..3 {
-                        num[c] += k * rad[c];
-                    }
-                    den += k;
-                }
-            }
-            num.map(|v| (v / den) as f32)
-        })
-        .collect();
-    Cubemap { size, texels }
-}
-
 /// Asserts <= 1 % rel-RMSE on every mip from `first` on (the mips before it are
 /// printed only).
 fn check_against_reference(
@@ -128,15 +50,10 @@ fn check_against_reference(
 ) {
     let got = charlie_products(probe, face, backend);
     let plan = SpecularPlan::new(face, 8, RoughnessMapping::Linear).unwrap();
-    let (top, _) = iblbake::backend::cpu::resample::area_resample_masked(
-        probe,
-        face,
-        None,
-        iblbake::plan::fast::AreaRule::FINE,
-    );
+    let reference = CharlieReference::new(probe, face);
     let mut worst = Vec::new();
     for (m, (cube, level)) in got.iter().zip(&plan.levels).enumerate() {
-        let want = reference(probe, &top, cube.size, level.perceptual_roughness);
+        let want = reference.cube(cube.size, level.perceptual_roughness);
         let e = cube_error(cube, &want);
         eprintln!(
             "charlie {what} {}: mip {m} (r = {:.3}) rel-RMSE {:.4} %, p99 {:.3} %",
@@ -216,3 +133,50 @@ backend_test!(matches_brute_force_with_a_sun, |backend: &Backend| {
 backend_test!(matches_brute_force_on_a_real_probe, |backend: &Backend| {
     check_against_reference(&small_real_probe(), 32, backend, "apartment", 0);
 });
+
+/// Face 256, where the rests are summed coarser and upsampled (`CharlieLevel::passes`:
+/// mip 0's ring at 128, mip 1's lobe at 32) and the sparse set's part added per texel:
+/// every mip against the brute force at 512 seeded random texels and at the brightest
+/// 1 % (`bench::charlie`), <= 1 % rel-RMSE on both and p99 <= 2 %.
+fn check_sampled_at_256(probe: &Equirect, backend: &Backend, what: &str) {
+    let face = 256;
+    let plan = SpecularPlan::new(face, 8, RoughnessMapping::Linear).unwrap();
+    let got = charlie_products(probe, face, backend);
+    let charlie = CharliePlan::new(&plan, 128, 5);
+    assert!(
+        charlie.levels[0].rest_size < face && charlie.levels[1].rest_size < charlie.levels[1].size,
+        "face 256 no longer splits mips 0 and 1: the test would not see the split"
+    );
+    let reference = CharlieReference::new(probe, face);
+    for (m, (cube, level)) in got.iter().zip(&plan.levels).enumerate() {
+        let r = level.perceptual_roughness;
+        let [random, bright] = reference.check(cube, r, 512, 7 + m as u64);
+        eprintln!(
+            "charlie {what} {} face 256 mip {m}: random {:.4} % (p99 {:.3} %), brightest {:.4} %",
+            backend.label(),
+            100.0 * random.rel_rmse,
+            100.0 * random.p99_rel,
+            100.0 * bright.rel_rmse
+        );
+        assert!(random.rel_rmse <= 0.01, "{what} mip {m}: {random:?}");
+        assert!(
+            bright.rel_rmse <= 0.01,
+            "{what} mip {m} brightest: {bright:?}"
+        );
+        assert!(random.p99_rel <= 0.02, "{what} mip {m}: p99 {random:?}");
+    }
+}
+
+backend_test!(
+    matches_brute_force_at_face_256_with_a_sun,
+    |backend: &Backend| {
+        check_sampled_at_256(&sun_probe(), backend, "sun");
+    }
+);
+
+backend_test!(
+    matches_brute_force_at_face_256_on_a_real_probe,
+    |backend: &Backend| {
+        check_sampled_at_256(&small_real_probe(), backend, "apartment");
+    }
+);

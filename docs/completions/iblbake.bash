@@ -223,7 +223,7 @@ _iblbake() {
             return 0
             ;;
         iblbake__subcmd__bench)
-            opts="-o -h -V --output --runs --quick --no-scaling --baseline --family --formats --face --help --version"
+            opts="-o -h -V --output --runs --quick --no-scaling --baseline --family --formats --charlie --face --help --version"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0

@@ -7,7 +7,7 @@ pub mod cpu;
 #[cfg(feature = "gpu")]
 pub mod gpu;
 
-use crate::plan::charlie::{CharlieLevel, RingCell};
+use crate::plan::charlie::{CharlieLevel, CharliePart, RingCell};
 use crate::plan::fast::{AreaRule, FastLevel, FastPlan, KernelCut};
 use crate::plan::lut::LutPlan;
 use crate::plan::settings::Quality;
@@ -270,6 +270,47 @@ impl Backend {
         cells: &[RingCell],
         level: &CharlieLevel,
     ) -> Result<Cubemap> {
+        let mut out: Option<Cubemap> = None;
+        for (pass, part) in level.passes() {
+            if part == CharliePart::Sun && src.sun.is_empty() && cells.is_empty() {
+                continue;
+            }
+            // The ring's rest merged down to the face the pass reads (`ring_top`).
+            let mut merged = None;
+            while pass.is_ring() && merged.as_ref().unwrap_or(rest).size > pass.ring_top.max(1) {
+                merged = Some(merged.as_ref().unwrap_or(rest).downsample());
+            }
+            let cube =
+                self.charlie_pass(src, merged.as_ref().unwrap_or(rest), cells, &pass, part)?;
+            let cube = if cube.size < level.size {
+                cube.upsample_smooth(level.size)
+            } else {
+                cube
+            };
+            out = Some(match out {
+                None => cube,
+                Some(mut acc) => {
+                    for (a, b) in acc.texels.iter_mut().zip(&cube.texels) {
+                        for c in 0..3 {
+                            a[c] += b[c];
+                        }
+                    }
+                    acc
+                }
+            });
+        }
+        Ok(out.unwrap_or_else(|| Cubemap::new(level.size)))
+    }
+
+    /// One kernel pass of [`Backend::charlie_level`].
+    fn charlie_pass(
+        &self,
+        src: &Sources<'_>,
+        rest: &Cubemap,
+        cells: &[RingCell],
+        level: &CharlieLevel,
+        part: CharliePart,
+    ) -> Result<Cubemap> {
         match self {
             Backend::Cpu => Ok(cpu::charlie::prefilter_charlie(
                 src.pyramid,
@@ -277,6 +318,7 @@ impl Backend {
                 rest,
                 cells,
                 level,
+                part,
             )),
             #[cfg(feature = "gpu")]
             Backend::Gpu(ctx) => gpu::charlie::prefilter_charlie(
@@ -286,6 +328,7 @@ impl Backend {
                 rest,
                 cells,
                 level,
+                part,
             ),
         }
     }

@@ -1,9 +1,11 @@
 //! `iblbake bench` (feature `bench`): time against error. `sweep` holds the knobs'
 //! sweep, the brute-force reference on a texel grid and the Pareto front; `cases` the
 //! probes and sizes; `run` the timed whole bakes; `report` raw.csv, summary.md and
-//! `plot` the plot; `formats` the size axis (bytes per cube format x zstd, `--formats`).
+//! `plot` the plot; `formats` the size axis (bytes per cube format x zstd, `--formats`);
+//! `charlie` the sheen cube's time and error per mip (`--charlie`).
 
 pub mod cases;
+pub mod charlie;
 pub mod checker;
 pub mod family;
 pub mod family_run;

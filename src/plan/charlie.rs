@@ -53,6 +53,20 @@ use std::f64::consts::{FRAC_PI_2, PI};
 pub const TEXELS_PER_WIDTH: f64 = 4.0;
 /// Ring points per level-0 texel along a face edge (a great circle crosses ~4 faces).
 pub const RING_PER_TEXEL: u32 = 2;
+/// Mips >= 1: output texels per kernel width at which the rest's part is summed before
+/// it is upsampled ([`CharlieLevel::passes`]): half the source level's
+/// [`TEXELS_PER_WIDTH`]. Measured (`iblbake bench --charlie`, docs/bench): mip 1's
+/// rel-RMSE against the brute force 0.01-0.03 % summed at every texel, 0.01-0.05 % at
+/// this.
+pub const REST_TEXELS_PER_WIDTH: u32 = 2;
+/// The smallest face the rest's part of mips >= 1 is summed at (the spline's taps
+/// across the seams need it; below, at 8 or 16, p99 rose to 1.5 %).
+pub const MIN_REST_SIZE: u32 = 32;
+/// Mip 0: the largest face at which the rest's ring is walked before it is upsampled
+/// ([`CharlieLevel::passes`]). Measured against the exact ring (`iblbake bench
+/// --charlie`, faces 256 and 512, a real probe and a sun): rel-RMSE 0.2-0.5 % (p99
+/// <= 1.8 %) at 128; 0.7-1.4 % (p99 2-4 %) at 64.
+pub const RING_REST_SIZE: u32 = 128;
 /// The ring's points are rotated from one to the next and re-seeded with an exact
 /// `sin_cos` every this many (both backends).
 pub const RING_RESEED: u32 = 32;
@@ -76,8 +90,38 @@ pub struct CharlieLevel {
     /// then below 1/100 (> 1: none).
     pub cap_mu: [f64; 2],
     /// Mip 0: the ring's points per circle for the rest (the probe without the sparse
-    /// set, box-filtered at the chain's top face).
+    /// set, box-filtered at the chain's top face, or merged 2 x 2 down to `ring_top`).
     pub ring_points: u32,
+    /// Mip 0: the face of the rest the ring reads (the chain's top face, or for the
+    /// rest's pass, `rest_size`: finer texels only move the circle's average within
+    /// what the upsample smooths over; measured, reading 2x finer there took the ring's
+    /// rel-RMSE from 0.26-0.47 % to 0.22-0.30 % at 2.7x the time).
+    pub ring_top: u32,
+    /// The face size at which the rest's part is summed ([`CharlieLevel::passes`]):
+    /// mips >= 1 at [`REST_TEXELS_PER_WIDTH`] (at least [`MIN_REST_SIZE`]), mip 0 at
+    /// most [`RING_REST_SIZE`]; never above `size`.
+    pub rest_size: u32,
+}
+
+/// What one kernel pass over a Charlie mip's texels sums ([`CharlieLevel::passes`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CharliePart {
+    /// The whole texel: the pyramid's sum and the sparse set over its denominator (mips
+    /// >= 1), or the ring's points and cells (mip 0).
+    Whole,
+    /// The rest's part alone: sum K L dw / sum K dw over the level's runs, or the
+    /// ring's points.
+    Rest,
+    /// The sparse set's part alone: over the kernel's exact normalisation
+    /// ([`kernel_norm`]) in place of the pyramid's denominator, or the ring's cells.
+    Sun,
+}
+
+/// Integral of K(R . l) dl over the sphere, K(mu) = max(mu, 0) (1 - mu)^h:
+/// 2 pi Integral_0^1 mu (1 - mu)^h dmu = 2 pi / ((h + 1)(h + 2)) (sr). f32: the kernels'.
+#[must_use]
+pub fn kernel_norm(half_k: f32) -> f32 {
+    std::f32::consts::TAU / ((half_k + 1.0) * (half_k + 2.0))
 }
 
 impl CharlieLevel {
@@ -85,6 +129,37 @@ impl CharlieLevel {
     #[must_use]
     pub fn is_ring(&self) -> bool {
         self.alpha == 0.0
+    }
+
+    /// The kernel passes that make this mip: one whole pass, or, where the rest is
+    /// summed at a coarser face (`rest_size < size`), the rest there (to be upsampled
+    /// by `Cubemap::upsample_smooth`) and the sparse set at full size, added.
+    ///
+    /// Why the split holds: the rest's part is the probe without its bright texels
+    /// convolved with K (mips >= 1; the plan's source level puts 4 texels across the
+    /// kernel's width) or averaged along a whole great circle (mip 0), a smooth function
+    /// of R whose contrast the sparse threshold bounds, so walking it at every output
+    /// texel only resamples it; the sparse set's part follows K itself, kink at the
+    /// horizon included, or the exact arcs through the bright texels, and stays exact
+    /// per texel. Measured against the brute force per mip (`iblbake bench --charlie`,
+    /// tests/charlie.rs).
+    #[must_use]
+    pub fn passes(&self) -> Vec<(CharlieLevel, CharliePart)> {
+        if self.rest_size >= self.size {
+            return vec![(self.clone(), CharliePart::Whole)];
+        }
+        let mut coarse = CharlieLevel {
+            size: self.rest_size,
+            ..self.clone()
+        };
+        if self.is_ring() {
+            coarse.ring_top = self.ring_top.min(self.rest_size);
+            coarse.ring_points = 4 * RING_PER_TEXEL * coarse.ring_top;
+        }
+        vec![
+            (coarse, CharliePart::Rest),
+            (self.clone(), CharliePart::Sun),
+        ]
     }
 }
 
@@ -184,6 +259,8 @@ impl CharliePlan {
                         half_k: 0.0,
                         cap_mu: [2.0; 2],
                         ring_points: 4 * RING_PER_TEXEL * spec.levels[0].size,
+                        ring_top: spec.levels[0].size,
+                        rest_size: l.size.min(RING_REST_SIZE),
                     };
                 }
                 let alpha = r * r;
@@ -200,6 +277,10 @@ impl CharliePlan {
                     half_k: 0.5 / alpha,
                     cap_mu: [0.1, 0.01].map(|f| falls_to(0.5 / alpha, f)),
                     ring_points: 0,
+                    ring_top: 0,
+                    rest_size: (size / (TEXELS_PER_WIDTH as u32 / REST_TEXELS_PER_WIDTH))
+                        .max(MIN_REST_SIZE)
+                        .min(l.size),
                 }
             })
             .collect();

@@ -36,8 +36,13 @@ pub struct Args {
     /// 1024 (64 with --quick), into <output>-formats.
     #[arg(long)]
     formats: bool,
-    /// With --formats: the faces to run instead (comma-separated).
-    #[arg(long, value_delimiter = ',', requires = "formats")]
+    /// Only the Charlie (sheen) cube: per probe and face (128, 256, 512), every mip's
+    /// median time beside its error against the brute force, written to charlie.md in
+    /// the report folder.
+    #[arg(long, conflicts_with_all = ["family", "formats"])]
+    charlie: bool,
+    /// With --formats or --charlie: the faces to run instead (comma-separated).
+    #[arg(long, value_delimiter = ',')]
     face: Vec<u32>,
 }
 
@@ -116,6 +121,27 @@ pub fn run(args: &Args) -> Result<()> {
             &path,
             format!(
                 "# Family run\n\nCommand: `{}`; commit {}; {}.\n\n{text}",
+                cfg.command, cfg.commit, cfg.machine
+            ),
+        )?;
+        say(&format!("wrote {}", iblbake::error::show_path(&path)));
+        return Ok(());
+    }
+    if args.charlie {
+        let say = |line: &str| crate::out::say(&format!("bench: {line}\n"));
+        let faces = if args.face.is_empty() {
+            vec![128, 256, 512]
+        } else {
+            args.face.clone()
+        };
+        let text =
+            iblbake::bench::charlie::charlie_section(&cfg.probes, &faces, args.runs.min(3), &say)?;
+        std::fs::create_dir_all(&cfg.out)?;
+        let path = cfg.out.join("charlie.md");
+        std::fs::write(
+            &path,
+            format!(
+                "# Charlie run\n\nCommand: `{}`; commit {}; {}.\n\n{text}",
                 cfg.command, cfg.commit, cfg.machine
             ),
         )?;

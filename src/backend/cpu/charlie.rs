@@ -1,13 +1,14 @@
 //! The Charlie (sheen) prefilter on the CPU (plan and derivation in `plan::charlie`;
-//! the GPU twin is `shaders/charlie.wgsl`). f32 arithmetic in the WGSL kernel's order,
-//! so the two backends differ only in rounding.
+//! the GPU twin is `shaders/charlie.wgsl`). f32 arithmetic; the lobes' sums in lanes
+//! with a branch-free power (`fastpow`), so the two backends differ only in rounding.
 #![allow(
     clippy::needless_range_loop,
     reason = "per-channel loops mirror the WGSL kernel"
 )]
 
+use super::fastpow;
 use crate::math::direction::{cube_texel_direction, CubeFace};
-use crate::plan::charlie::{frame, kernel_unnormalised, CharlieLevel, RingCell, RING_RESEED};
+use crate::plan::charlie::{frame, kernel_norm, CharlieLevel, CharliePart, RingCell, RING_RESEED};
 use crate::plan::fast::{tiles_per_side, TileRuns, TILE};
 use crate::plan::source::{SourcePyramid, SourceSet};
 use crate::texture::Cubemap;
@@ -41,9 +42,89 @@ pub fn lookup_index(d: [f32; 3], n: u32) -> usize {
     ((face * n + idx(tc)) * n + idx(sc)) as usize
 }
 
+/// Lanes of the lobes' sums: each lane accumulates its own partial sums (in a fixed
+/// order, so the result does not depend on the thread count), which lets the loop
+/// vectorise; the lanes are added at the end.
+const LANES: usize = 8;
+
+/// K(mu) of `plan::charlie::kernel_unnormalised` with the branch-free power
+/// (`fastpow`), so that a loop over lanes vectorises.
+#[inline(always)]
+fn kernel_lane(mu: f32, half_k: f32) -> f32 {
+    let w = mu * fastpow::powf(1.0 - mu, half_k);
+    if mu > 0.0 {
+        w
+    } else {
+        0.0
+    }
+}
+
+/// Adds K(r . l) x (weighted, omega) of `set`'s texels `lo..hi` into the lanes
+/// (`omega` skipped when `den` is `None`: the sparse set adds to the numerator only).
+fn accumulate(
+    set: &SourceSet,
+    (lo, hi): (usize, usize),
+    r: [f32; 3],
+    half_k: f32,
+    num: &mut [[f32; LANES]; 3],
+    mut den: Option<&mut [f32; LANES]>,
+) {
+    // Full chunks straight from the slices (so the lanes vectorise), then the run's
+    // tail with the missing lanes weighted 0.
+    let full = lo + (hi - lo) / LANES * LANES;
+    let mut k = lo;
+    while k < full {
+        let lane = |v: &[f32]| -> [f32; LANES] {
+            let mut a = [0.0f32; LANES];
+            a.copy_from_slice(&v[k..k + LANES]);
+            a
+        };
+        chunk(set, r, half_k, num, den.as_deref_mut(), lane);
+        k += LANES;
+    }
+    if full < hi {
+        let lane = |v: &[f32]| -> [f32; LANES] {
+            let mut a = [0.0f32; LANES];
+            a[..hi - full].copy_from_slice(&v[full..hi]);
+            a
+        };
+        chunk(set, r, half_k, num, den, lane);
+    }
+}
+
+/// One chunk of lanes of [`accumulate`], `lane` gathering a column's values.
+#[inline(always)]
+fn chunk(
+    set: &SourceSet,
+    r: [f32; 3],
+    half_k: f32,
+    num: &mut [[f32; LANES]; 3],
+    den: Option<&mut [f32; LANES]>,
+    lane: impl Fn(&[f32]) -> [f32; LANES],
+) {
+    let (dx, dy, dz) = (lane(&set.dir[0]), lane(&set.dir[1]), lane(&set.dir[2]));
+    let mut w = [0.0f32; LANES];
+    for l in 0..LANES {
+        w[l] = kernel_lane(r[0] * dx[l] + r[1] * dy[l] + r[2] * dz[l], half_k);
+    }
+    for c in 0..3 {
+        let wc = lane(&set.weighted[c]);
+        for l in 0..LANES {
+            num[c][l] += w[l] * wc[l];
+        }
+    }
+    if let Some(den) = den {
+        let om = lane(&set.omega);
+        for l in 0..LANES {
+            den[l] += w[l] * om[l];
+        }
+    }
+}
+
 /// One texel of a mip >= 1: the kernel-weighted mean over its tile's `runs` of the
 /// pyramid's concatenated texels `all` (`CharlieLevel::tile_runs`), the sparse set
-/// added to the numerator.
+/// added to the numerator; with no runs (`CharliePart::Sun`) the denominator is the
+/// kernel's exact normalisation.
 #[must_use]
 pub fn charlie_texel(
     all: &SourceSet,
@@ -52,27 +133,28 @@ pub fn charlie_texel(
     level: &CharlieLevel,
     r: [f32; 3],
 ) -> [f32; 3] {
+    if runs.is_empty() {
+        let mut num = [[0.0f32; LANES]; 3];
+        accumulate(sun, (0, sun.len()), r, level.half_k as f32, &mut num, None);
+        let z = kernel_norm(level.half_k as f32);
+        return num.map(|lanes| lanes.iter().sum::<f32>() / z);
+    }
     let half_k = level.half_k as f32;
-    let mut num = [0.0f32; 3];
-    let mut den = 0.0f32;
+    let mut num = [[0.0f32; LANES]; 3];
+    let mut den = [0.0f32; LANES];
     for &[lo, hi] in runs {
-        for k in lo as usize..hi as usize {
-            let mu = r[0] * all.dir[0][k] + r[1] * all.dir[1][k] + r[2] * all.dir[2][k];
-            let w = kernel_unnormalised(mu, half_k);
-            den += w * all.omega[k];
-            for c in 0..3 {
-                num[c] += w * all.weighted[c][k];
-            }
-        }
+        accumulate(
+            all,
+            (lo as usize, hi as usize),
+            r,
+            half_k,
+            &mut num,
+            Some(&mut den),
+        );
     }
-    for k in 0..sun.len() {
-        let mu = r[0] * sun.dir[0][k] + r[1] * sun.dir[1][k] + r[2] * sun.dir[2][k];
-        let w = kernel_unnormalised(mu, half_k);
-        for c in 0..3 {
-            num[c] += w * sun.weighted[c][k];
-        }
-    }
-    num.map(|v| v / den)
+    accumulate(sun, (0, sun.len()), r, half_k, &mut num, None);
+    let den: f32 = den.iter().sum();
+    num.map(|lanes| lanes.iter().sum::<f32>() / den)
 }
 
 /// The angle (radians) of the great circle {t cos a + b sin a} (t, b orthonormal) inside
@@ -103,19 +185,14 @@ pub fn ring_arc(t: [f32; 3], b: [f32; 3], cell: &RingCell) -> f32 {
 }
 
 /// One texel of mip 0: the mean of level 0 along the great circle perpendicular to `r`:
-/// the rest (`rest`, level 0 without the sparse set) at the plan's points (uniform in
-/// azimuth, nearest texel), plus each ring cell's sparse radiance times the circle's
-/// exact angle inside it over 2 pi.
+/// the rest (`rest`, level 0 without the sparse set) at `points` points (uniform in
+/// azimuth, nearest texel; none for `CharliePart::Sun`), plus each ring cell's sparse
+/// radiance times the circle's exact angle inside it over 2 pi.
 #[must_use]
-pub fn ring_texel(
-    rest: &Cubemap,
-    cells: &[RingCell],
-    level: &CharlieLevel,
-    r: [f32; 3],
-) -> [f32; 3] {
+pub fn ring_texel(rest: &Cubemap, cells: &[RingCell], points: u32, r: [f32; 3]) -> [f32; 3] {
     let (t, b) = frame(r);
-    let n = level.ring_points;
-    let step = std::f32::consts::TAU / n as f32;
+    let n = points;
+    let step = std::f32::consts::TAU / n.max(1) as f32;
     // Point k at azimuth step (k + 1/2): each point's (sin, cos) from the last by one
     // rotation, re-seeded every RING_RESEED points (the drift stays ~1e-6 rad).
     let (ss, cs) = step.sin_cos();
@@ -132,7 +209,7 @@ pub fn ring_texel(
             acc[ch] += v[ch];
         }
     }
-    let mut out = acc.map(|v| v / n as f32);
+    let mut out = acc.map(|v| v / n.max(1) as f32);
     for cell in cells {
         let m = r[0] * cell.centre[0] + r[1] * cell.centre[1] + r[2] * cell.centre[2];
         if m.abs() > cell.reach_sin {
@@ -148,8 +225,8 @@ pub fn ring_texel(
 
 /// The Charlie-prefiltered mip `level` from the sources (the pyramid without the sparse
 /// set, and the sparse set) or, for mip 0, from `rest` (the probe without the sparse set
-/// at the chain's top face) and the sparse set's `cells`.
-/// Each texel is independent (no thread-count dependence).
+/// at the chain's top face) and the sparse set's `cells`; `part` of it
+/// (`CharlieLevel::passes`). Each texel is independent (no thread-count dependence).
 #[must_use]
 pub fn prefilter_charlie(
     pyramid: &SourcePyramid,
@@ -157,13 +234,31 @@ pub fn prefilter_charlie(
     rest: &Cubemap,
     cells: &[RingCell],
     level: &CharlieLevel,
+    part: CharliePart,
 ) -> Cubemap {
     let size = level.size;
-    let runs = if level.is_ring() {
+    let no_sun = SourceSet::default();
+    let sun = if part == CharliePart::Rest {
+        &no_sun
+    } else {
+        sun
+    };
+    let cells = if part == CharliePart::Rest {
+        &[][..]
+    } else {
+        cells
+    };
+    let points = if part == CharliePart::Sun {
+        0
+    } else {
+        level.ring_points
+    };
+    let runs = if level.is_ring() || part == CharliePart::Sun {
         TileRuns::default()
     } else {
         level.tile_runs(pyramid.sizes())
     };
+
     let (t, per_side) = (TILE.min(size), tiles_per_side(size));
     let texels = (0..6 * size * size)
         .into_par_iter()
@@ -173,9 +268,13 @@ pub fn prefilter_charlie(
             let (i, j) = (k % size, (k / size) % size);
             let d = cube_texel_direction(face, i, j, size).as_vec3().to_array();
             if level.is_ring() {
-                ring_texel(rest, cells, level, d)
+                ring_texel(rest, cells, points, d)
             } else {
-                let [a, b] = runs.tiles[((f * per_side + j / t) * per_side + i / t) as usize];
+                let [a, b] = runs
+                    .tiles
+                    .get(((f * per_side + j / t) * per_side + i / t) as usize)
+                    .copied()
+                    .unwrap_or([0, 0]);
                 charlie_texel(
                     pyramid.all(),
                     &runs.runs[a as usize..b as usize],

@@ -3,6 +3,7 @@
 pub mod brdf_lut;
 pub mod charlie;
 pub mod cube_resample;
+pub mod fastpow;
 pub mod reference;
 pub mod resample;
 pub mod sh9;

@@ -5,7 +5,7 @@
 
 use crate::backend::gpu::specular::GpuSources;
 use crate::backend::gpu::GpuContext;
-use crate::plan::charlie::{CharlieLevel, RingCell};
+use crate::plan::charlie::{CharlieLevel, CharliePart, RingCell};
 use crate::texture::Cubemap;
 use crate::Result;
 
@@ -18,7 +18,8 @@ pub struct Params {
     pub size: u32,
     /// The face of this dispatch.
     pub face: u32,
-    /// Ring points (mip 0; 0 for the lobes, which read their runs).
+    /// Ring points (mip 0; 0 for its cells alone and for the lobes, which read their
+    /// runs).
     pub count: u32,
     /// Texels of the sparse set (mips >= 1) or ring cells (mip 0).
     pub sun_count: u32,
@@ -28,12 +29,100 @@ pub struct Params {
     pub ring: u32,
     /// Face size of the ring's rest.
     pub top_size: u32,
-    /// Output tiles per face side (mips >= 1).
+    /// Output tiles per face side (mips >= 1); 0 for the sparse set's part alone
+    /// (`CharliePart::Sun`: no runs, the kernel's exact normalisation).
     pub tiles_per_side: u32,
 }
 
+/// The resources of one Charlie pass that differ between the lobes and the ring.
+struct Pass<'a> {
+    /// The ring's rest, RGB + 1 (one dummy texel for the lobes).
+    top: Vec<[f32; 4]>,
+    /// The ring cells, 6 x vec4 each (one dummy for the lobes).
+    cells: Vec<[f32; 4]>,
+    /// The lobes' tile runs (one dummy for the ring).
+    tiles: Vec<[u32; 2]>,
+    /// The lobes' runs (one dummy for the ring).
+    runs: Vec<[u32; 2]>,
+    /// Per dispatch its params and output texels.
+    dispatches: Vec<(Params, u32)>,
+    sources: &'a GpuSources,
+}
+
+/// Runs `pass` and returns every dispatch's output texels, concatenated.
+fn run(ctx: &GpuContext, pass: Pass<'_>) -> Result<Vec<[f32; 4]>> {
+    ctx.check_binding(
+        "the ring cells",
+        std::mem::size_of_val(&pass.cells[..]) as u64,
+    )?;
+    ctx.check_binding(
+        "the ring's rest",
+        std::mem::size_of_val(&pass.top[..]) as u64,
+    )?;
+    ctx.check_binding(
+        "the Charlie tile runs",
+        std::mem::size_of_val(&pass.runs[..]) as u64,
+    )?;
+    ctx.check_binding(
+        "the Charlie tiles",
+        std::mem::size_of_val(&pass.tiles[..]) as u64,
+    )?;
+    let total: u64 = pass.dispatches.iter().map(|d| u64::from(d.1)).sum();
+    let out_bytes = total.max(1) * 16;
+    ctx.check_binding("the Charlie output", out_bytes)?;
+    let pipeline = super::pipeline(ctx, "charlie")?;
+    let top_buf = super::storage(ctx, "charlie rest", &pass.top);
+    let cell_buf = super::storage(ctx, "charlie ring cells", &pass.cells);
+    let tiles_buf = super::storage(ctx, "charlie tiles", &pass.tiles);
+    let runs_buf = super::storage(ctx, "charlie runs", &pass.runs);
+    let out = super::output(ctx, "charlie out", out_bytes);
+    let mut encoder = ctx
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("charlie"),
+        });
+    let mut keep = Vec::new();
+    let mut offset = 0u64;
+    for (params, texels) in &pass.dispatches {
+        if *texels == 0 {
+            continue;
+        }
+        let ubuf = super::uniform(ctx, "charlie params", params);
+        let bytes = u64::from(*texels) * 16;
+        let slice = wgpu::BufferBinding {
+            buffer: &out,
+            offset,
+            size: std::num::NonZeroU64::new(bytes),
+        };
+        super::dispatch(
+            ctx,
+            &mut encoder,
+            &pipeline,
+            &[
+                ubuf.as_entire_binding(),
+                pass.sources.all.as_entire_binding(),
+                pass.sources.sun.as_entire_binding(),
+                top_buf.as_entire_binding(),
+                wgpu::BindingResource::Buffer(slice),
+                cell_buf.as_entire_binding(),
+                tiles_buf.as_entire_binding(),
+                runs_buf.as_entire_binding(),
+            ],
+            (texels.div_ceil(64), 1, 1),
+        );
+        keep.push(ubuf);
+        offset += bytes;
+    }
+    let bytes = super::submit_and_read(ctx, encoder, &out, out_bytes)?;
+    drop(keep);
+    let mut values: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&bytes);
+    values.truncate(total as usize);
+    Ok(values)
+}
+
 /// One Charlie mip (`backend::cpu::charlie::prefilter_charlie` on the GPU): mips >= 1
-/// from the plan's pyramid level and the sparse set, mip 0 from `rest` and `cells`.
+/// from the plan's pyramid level and the sparse set, mip 0 from `rest` and `cells`;
+/// `part` of it (`CharlieLevel::passes`).
 ///
 /// # Errors
 /// [`crate::Error::Gpu`] if the device fails or a limit is exceeded.
@@ -41,13 +130,15 @@ pub fn prefilter_charlie(
     ctx: &GpuContext,
     sources: &GpuSources,
     pyramid_sizes: &[u32],
-    top: &Cubemap,
+    rest: &Cubemap,
     cells: &[RingCell],
     level: &CharlieLevel,
+    part: CharliePart,
 ) -> Result<Cubemap> {
     let ring = level.is_ring();
-    // Bindings may not be empty.
-    let (tiles, run_list) = if ring {
+    let sun_only = part == CharliePart::Sun;
+    // Bindings may not be empty; what a pass does not read gets one dummy element.
+    let (tiles, runs) = if ring || sun_only {
         (vec![[0u32; 2]], vec![[0u32; 2]])
     } else {
         let r = level.tile_runs(pyramid_sizes);
@@ -58,107 +149,77 @@ pub fn prefilter_charlie(
         };
         (r.tiles, runs)
     };
-    // The ring reads only `top` and the cells, the lobes only the resident pyramid and
-    // sparse set: the unused bindings get one texel.
-    let top_texels: Vec<[f32; 4]> = if ring {
-        top.to_rgba()
-            .chunks_exact(4)
-            .map(|c| [c[0], c[1], c[2], c[3]])
+    let top: Vec<[f32; 4]> = if ring && !sun_only {
+        rest.texels
+            .iter()
+            .map(|t| [t[0], t[1], t[2], 1.0])
             .collect()
     } else {
         vec![[0.0; 4]]
     };
-    // 6 x vec4 per cell (shaders/charlie.wgsl, `cells`); bindings may not be empty.
-    let mut cell_words: Vec<[f32; 4]> = if ring {
+    let cells = if ring && part != CharliePart::Rest {
         cells
-            .iter()
-            .flat_map(|c| {
-                let p = |k: usize| [c.planes[k][0], c.planes[k][1], c.planes[k][2], 0.0];
-                [
-                    [c.centre[0], c.centre[1], c.centre[2], c.reach_sin],
-                    p(0),
-                    p(1),
-                    p(2),
-                    p(3),
-                    [c.radiance[0], c.radiance[1], c.radiance[2], 0.0],
-                ]
-            })
-            .collect()
     } else {
-        Vec::new()
+        &[][..]
     };
+    // 6 x vec4 per cell (shaders/charlie.wgsl, `cells`).
+    let mut cell_words: Vec<[f32; 4]> = cells
+        .iter()
+        .flat_map(|c| {
+            let p = |k: usize| [c.planes[k][0], c.planes[k][1], c.planes[k][2], 0.0];
+            [
+                [c.centre[0], c.centre[1], c.centre[2], c.reach_sin],
+                p(0),
+                p(1),
+                p(2),
+                p(3),
+                [c.radiance[0], c.radiance[1], c.radiance[2], 0.0],
+            ]
+        })
+        .collect();
     if cell_words.is_empty() {
         cell_words.push([0.0; 4]);
     }
-    ctx.check_binding(
-        "the ring cells",
-        std::mem::size_of_val(&cell_words[..]) as u64,
-    )?;
-    ctx.check_binding(
-        "the level-0 cube",
-        std::mem::size_of_val(&top_texels[..]) as u64,
-    )?;
     let size = level.size;
-    let face_bytes = u64::from(size) * u64::from(size) * 16;
-    ctx.check_binding("one output face", face_bytes)?;
-    let pipeline = super::pipeline(ctx, "charlie")?;
-    let top_buf = super::storage(ctx, "charlie rest", &top_texels);
-    let cell_buf = super::storage(ctx, "charlie ring cells", &cell_words);
-    ctx.check_binding(
-        "the Charlie tile runs",
-        std::mem::size_of_val(&run_list[..]) as u64,
+    ctx.check_binding("one output face", u64::from(size) * u64::from(size) * 16)?;
+    let dispatches = (0..6u32)
+        .map(|face| {
+            let params = Params {
+                size,
+                face,
+                count: if ring && !sun_only {
+                    level.ring_points
+                } else {
+                    0
+                },
+                sun_count: match (ring, part) {
+                    (true, _) => cells.len() as u32,
+                    (false, CharliePart::Rest) => 0,
+                    (false, _) => sources.sun_count,
+                },
+                half_k: level.half_k as f32,
+                ring: u32::from(ring),
+                top_size: rest.size,
+                tiles_per_side: if sun_only {
+                    0
+                } else {
+                    crate::plan::fast::tiles_per_side(size)
+                },
+            };
+            (params, size * size)
+        })
+        .collect();
+    let values = run(
+        ctx,
+        Pass {
+            top,
+            cells: cell_words,
+            tiles,
+            runs,
+            dispatches,
+            sources,
+        },
     )?;
-    let tiles_buf = super::storage(ctx, "charlie tiles", &tiles);
-    let runs_buf = super::storage(ctx, "charlie runs", &run_list);
-    let out = super::output(ctx, "charlie faces", 6 * face_bytes);
-    let mut encoder = ctx
-        .device
-        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("charlie"),
-        });
-    let mut keep = Vec::new();
-    for face in 0..6u32 {
-        let params = Params {
-            size,
-            face,
-            count: level.ring_points,
-            sun_count: if ring {
-                cells.len() as u32
-            } else {
-                sources.sun_count
-            },
-            half_k: level.half_k as f32,
-            ring: u32::from(ring),
-            top_size: top.size,
-            tiles_per_side: crate::plan::fast::tiles_per_side(size),
-        };
-        let ubuf = super::uniform(ctx, "charlie params", &params);
-        let face_out = wgpu::BufferBinding {
-            buffer: &out,
-            offset: u64::from(face) * face_bytes,
-            size: std::num::NonZeroU64::new(face_bytes),
-        };
-        super::dispatch(
-            ctx,
-            &mut encoder,
-            &pipeline,
-            &[
-                ubuf.as_entire_binding(),
-                sources.all.as_entire_binding(),
-                sources.sun.as_entire_binding(),
-                top_buf.as_entire_binding(),
-                wgpu::BindingResource::Buffer(face_out),
-                cell_buf.as_entire_binding(),
-                tiles_buf.as_entire_binding(),
-                runs_buf.as_entire_binding(),
-            ],
-            ((size * size).div_ceil(64), 1, 1),
-        );
-        keep.push(ubuf);
-    }
-    let bytes = super::submit_and_read(ctx, encoder, &out, 6 * face_bytes)?;
-    drop(keep);
-    let values: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&bytes);
     Ok(Cubemap {
         size,
         texels: values.iter().map(|v| [v[0], v[1], v[2]]).collect(),
