@@ -161,3 +161,112 @@ impl ErrorTable {
         peak(jn).max(peak(jf)) + kink <= PEAK_RATIO * tolerance
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::sequence::SplitMix64;
+    use glam::DVec3;
+
+    /// The exact relative error of summing weighted directions `points` as one term at
+    /// their weighted mean direction, for R = `r` (one channel, its own mean: shift 0).
+    fn exact(points: &[(DVec3, f64)], r: DVec3, alpha: f64) -> (f64, f64, f64) {
+        let k = |p: DVec3| kernel_over_peak(r.dot(p).clamp(-1.0, 1.0).acos(), alpha);
+        let w: f64 = points.iter().map(|p| p.1).sum();
+        let mean = points.iter().map(|p| p.0 * p.1).sum::<DVec3>().normalize();
+        let sum: f64 = points.iter().map(|p| p.1 * k(p.0)).sum();
+        let one = w * k(mean);
+        let angle = |p: DVec3| r.dot(p).clamp(-1.0, 1.0).acos();
+        let near = points.iter().map(|p| angle(p.0)).fold(f64::MAX, f64::min);
+        let far = points.iter().map(|p| angle(p.0)).fold(0.0, f64::max);
+        ((sum / one - 1.0).abs(), near, far)
+    }
+
+    /// The weighted standard deviation of the points' directions about their mean
+    /// (radians): the bound's `spread`, as `plan::sparse` measures it.
+    fn spread(points: &[(DVec3, f64)]) -> f64 {
+        let w: f64 = points.iter().map(|p| p.1).sum();
+        let mean = points.iter().map(|p| p.0 * p.1).sum::<DVec3>().normalize();
+        let var: f64 = points
+            .iter()
+            .map(|p| p.1 * mean.dot(p.0).clamp(-1.0, 1.0).acos().powi(2))
+            .sum::<f64>()
+            / w;
+        var.sqrt()
+    }
+
+    /// A point `a` radians from `m` towards the unit tangent `t`.
+    fn towards(m: DVec3, t: DVec3, a: f64) -> DVec3 {
+        m * a.cos() + t * a.sin()
+    }
+
+    /// [`aggregate_error`] against the exact kernel, for GGX lobes and the cosine: never
+    /// below the exact error where it is small enough to be used (<= 0.1, the largest
+    /// tolerance), on seeded random clusters, and within 2x of it on a pair of texels
+    /// along the arc to R (so a bound halved fails here).
+    #[test]
+    fn aggregate_error_bounds_the_exact_kernel_and_is_within_2x() {
+        let mut rng = SplitMix64::new(21);
+        let mut tightest = 0.0f64;
+        let mut checked = 0;
+        for alpha in [0.05f64, 0.1, 0.25, 0.5, 1.0] {
+            // Radial pairs: two equal texels at d +- s on the great circle through R.
+            let r = DVec3::Z;
+            for d_frac in [0.5, 1.0, 2.0, 4.0, 8.0] {
+                let d = (d_frac * alpha).min(1.2);
+                for s_frac in [0.02, 0.05, 0.1] {
+                    let s = s_frac * d.max(alpha);
+                    let m = towards(r, DVec3::X, d);
+                    let t = (DVec3::X * d.cos() - r * d.sin()).normalize();
+                    let pts = [(towards(m, t, s), 1.0), (towards(m, t, -s), 1.0)];
+                    let (e, near, far) = exact(&pts, r, alpha);
+                    let b = aggregate_error(spread(&pts), 0.0, near, far, alpha);
+                    if b <= 0.1 {
+                        assert!(e <= b, "alpha {alpha} d {d} s {s}: exact {e} > bound {b}");
+                        tightest = tightest.max(e / b);
+                        checked += 1;
+                    }
+                }
+            }
+            // Random clusters of 2-12 texels of random weight within a cap around m.
+            for _ in 0..400 {
+                let d = rng.next_f64() * 1.4;
+                let m = towards(r, DVec3::X, d);
+                let (t1, t2) = ((DVec3::X * d.cos() - r * d.sin()).normalize(), DVec3::Y);
+                let cap = (0.02 + 0.2 * rng.next_f64()) * d.max(alpha);
+                let n = 2 + (rng.next_u64() % 11) as usize;
+                let pts: Vec<(DVec3, f64)> = (0..n)
+                    .map(|_| {
+                        let (a, phi) = (
+                            cap * rng.next_f64().sqrt(),
+                            std::f64::consts::TAU * rng.next_f64(),
+                        );
+                        let dir = (t1 * phi.cos() + t2 * phi.sin()).normalize();
+                        (towards(m, dir, a), 0.1 + rng.next_f64())
+                    })
+                    .collect();
+                let (e, near, far) = exact(&pts, r, alpha);
+                if far >= FRAC_PI_2 - HORIZON_MARGIN {
+                    continue;
+                }
+                let b = aggregate_error(spread(&pts), 0.0, near, far, alpha);
+                if b <= 0.1 {
+                    assert!(
+                        e <= b,
+                        "alpha {alpha} cluster at {d}: exact {e} > bound {b}"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        eprintln!("aggregate_error: {checked} cells, tightest exact / bound {tightest:.3}");
+        assert!(
+            checked > 500,
+            "too few cells in the bound's range: {checked}"
+        );
+        assert!(
+            tightest > 0.5,
+            "the bound is over 2x the exact error everywhere ({tightest}): it could be halved"
+        );
+    }
+}
