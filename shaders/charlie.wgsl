@@ -45,7 +45,8 @@ struct Texel {
 // four half-space normals (p, 0), (sparse radiance, 0).
 @group(0) @binding(5) var<storage, read> cells: array<vec4<f32>>;
 // Mips >= 1: per output tile (face, row, column order) its range [start, end) of runs,
-// and the runs [start, end) of `src` (plan::charlie::CharlieLevel::tile_runs).
+// and the runs [start, end) of `src` (plan::charlie::CharlieLevel::tile_runs). Mip 0
+// with tiles_per_side > 0: tile_runs holds a list of texels (x) instead.
 @group(0) @binding(6) var<storage, read> tile_runs: array<vec2<u32>>;
 @group(0) @binding(7) var<storage, read> runs: array<vec2<u32>>;
 // (TILE: plan::fast::TILE, from the shared prelude.)
@@ -123,10 +124,22 @@ fn kernel(mu: f32) -> f32 {
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let n = params.size;
-    if (gid.x >= n * n) {
-        return;
+    // Mip 0's texel list (tiles_per_side: its length; face: this dispatch's offset):
+    // texel tile_runs[face + gid.x].x of the cube; otherwise texel gid.x of `face`.
+    var r = vec3<f32>(0.0);
+    if (params.ring == 1u && params.tiles_per_side > 0u) {
+        let q = params.face + gid.x;
+        if (q >= params.tiles_per_side) {
+            return;
+        }
+        let k = tile_runs[q].x;
+        r = texel_direction(k / (n * n), k % n, (k / n) % n, n);
+    } else {
+        if (gid.x >= n * n) {
+            return;
+        }
+        r = texel_direction(params.face, gid.x % n, gid.x / n, n);
     }
-    let r = texel_direction(params.face, gid.x % n, gid.x / n, n);
     if (params.ring == 1u) {
         var up = vec3<f32>(0.0, 1.0, 0.0);
         if (abs(r.y) > 0.999) {

@@ -270,7 +270,8 @@ impl Backend {
         cells: &[RingCell],
         level: &CharlieLevel,
     ) -> Result<Cubemap> {
-        let mut out: Option<Cubemap> = None;
+        let mut rest_part: Option<Cubemap> = None;
+        let mut sun_part: Option<Cubemap> = None;
         for (pass, part) in level.passes() {
             if part == CharliePart::Sun && src.sun.is_empty() && cells.is_empty() {
                 continue;
@@ -287,19 +288,59 @@ impl Backend {
             } else {
                 cube
             };
-            out = Some(match out {
-                None => cube,
-                Some(mut acc) => {
-                    for (a, b) in acc.texels.iter_mut().zip(&cube.texels) {
-                        for c in 0..3 {
-                            a[c] += b[c];
-                        }
-                    }
-                    acc
-                }
-            });
+            if part == CharliePart::Sun {
+                sun_part = Some(cube);
+            } else {
+                rest_part = Some(cube);
+            }
         }
-        Ok(out.unwrap_or_else(|| Cubemap::new(level.size)))
+        let add = |a: &mut [f32; 3], b: [f32; 3]| {
+            for c in 0..3 {
+                a[c] += b[c];
+            }
+        };
+        let mut out = rest_part.unwrap_or_else(|| Cubemap::new(level.size));
+        let coarse_rest = if level.is_ring() {
+            out.clone()
+        } else {
+            Cubemap::new(1)
+        };
+        if let Some(sun) = &sun_part {
+            for (a, b) in out.texels.iter_mut().zip(&sun.texels) {
+                add(a, *b);
+            }
+        }
+        // Mip 0 walked coarser: check texels in every tile walked at full size, then
+        // every texel of the tiles where they disagree (`plan::charlie::failed_tiles`).
+        if level.is_ring() && level.rest_size < level.size {
+            let ring_list = |list: &[u32]| -> Result<Vec<[f32; 3]>> {
+                Ok(match self {
+                    Backend::Cpu => cpu::charlie::ring_list(rest, level, list),
+                    #[cfg(feature = "gpu")]
+                    Backend::Gpu(ctx) => {
+                        gpu::charlie::ring_list(ctx, src.resident()?, rest, level, list)?
+                    }
+                })
+            };
+            let checks = crate::plan::charlie::check_texels(level.size);
+            let fine = ring_list(&checks)?;
+            let again = crate::plan::charlie::failed_tiles(
+                &checks,
+                &fine,
+                &coarse_rest,
+                &out,
+                level.tolerance,
+            );
+            let fine_again = ring_list(&again)?;
+            for (&k, v) in checks.iter().zip(fine).chain(again.iter().zip(fine_again)) {
+                let mut t = v;
+                if let Some(sun) = &sun_part {
+                    add(&mut t, sun.texels[k as usize]);
+                }
+                out.texels[k as usize] = t;
+            }
+        }
+        Ok(out)
     }
 
     /// One kernel pass of [`Backend::charlie_level`].

@@ -197,8 +197,12 @@ pub fn compute<'a>(
             }
             if outs.has(Output::Charlie) {
                 let sizes = pyramid.sizes();
-                let plan =
-                    crate::plan::charlie::CharliePlan::new(&settings.plan, sizes[0], sizes.len());
+                let plan = crate::plan::charlie::CharliePlan::new(
+                    &settings.plan,
+                    sizes[0],
+                    sizes.len(),
+                    fast.tolerance,
+                );
                 let charlie = charlie_chain(settings, clock, &mut |m| {
                     backend.charlie_level(&sources, &rest, &cells, &plan.levels[m])
                 })?;

@@ -14,7 +14,8 @@ use crate::math::direction::{direction_to_cube_texel, equirect_texel_direction, 
 use crate::math::sequence::SplitMix64;
 use crate::math::solid_angle::equirect_texel_solid_angle;
 use crate::plan::charlie::kernel;
-use crate::plan::settings::{BakeOptions, BakeSettings, Output};
+use crate::plan::fast::Preset;
+use crate::plan::settings::{BakeOptions, BakeSettings, Output, Quality};
 use crate::texture::{Cubemap, Equirect};
 use crate::Result;
 use glam::DVec3;
@@ -155,13 +156,14 @@ impl CharlieReference {
     }
 }
 
-/// The Charlie section as markdown: per probe and face, every mip's median time over
+/// The Charlie section as markdown: per probe, preset and face, every mip's median time over
 /// `runs` in-process CPU bakes and its error at 512 random and the brightest texels.
 ///
 /// # Errors
 /// As the bake and the probe's decode.
 pub fn charlie_section(
     probes: &[std::path::PathBuf],
+    presets: &[Preset],
     faces: &[u32],
     runs: usize,
     say: &dyn Fn(&str),
@@ -176,8 +178,8 @@ pub fn charlie_section(
          rel-RMSE). Time: median of {runs} in-process CPU bakes of the Charlie chain \
          (level 0 and the pyramid, shared with the specular cube, not included), this \
          machine, shared.\n\n\
-         | probe | face | mip | r | random rel-RMSE % | p99 % | brightest rel-RMSE % | time (s) |\n\
-         |---|---|---|---|---|---|---|---|"
+         | probe | preset | face | mip | r | random rel-RMSE % | p99 % | brightest rel-RMSE % | time (s) |\n\
+         |---|---|---|---|---|---|---|---|---|"
     );
     for path in probes {
         let bytes = std::fs::read(path).map_err(|e| crate::Error::io(path, e))?;
@@ -186,12 +188,17 @@ pub fn charlie_section(
             || path.display().to_string(),
             |n| n.to_string_lossy().into_owned(),
         );
-        for &face in faces {
+        for (preset, &face) in presets
+            .iter()
+            .flat_map(|p| faces.iter().map(move |f| (*p, f)))
+        {
             let mut settings = BakeSettings::build(&BakeOptions {
                 size: face,
                 outputs: vec![Output::Charlie],
+                quality: Quality::Fast(preset),
                 ..BakeOptions::default()
             })?;
+            let pn = preset.name();
             settings.charlie_lut = None;
             let report = |_p: Progress| {};
             let mut times: Vec<Vec<f64>> = Vec::new();
@@ -225,19 +232,22 @@ pub fn charlie_section(
                 let [random, bright] = reference.check(cube, r, 512, 0xC4A7 + m as u64);
                 let _ = writeln!(
                     text,
-                    "| {name} | {face} | {m} | {r:.3} | {:.3} | {:.3} | {:.3} | {median:.3} |",
+                    "| {name} | {pn} | {face} | {m} | {r:.3} | {:.3} | {:.3} | {:.3} | {median:.3} |",
                     100.0 * random.rel_rmse,
                     100.0 * random.p99_rel,
                     100.0 * bright.rel_rmse
                 );
                 say(&format!(
-                    "charlie {name} face {face} mip {m}: {:.3} % (p99 {:.3} %, bright {:.3} %) in {median:.3} s",
+                    "charlie {name} {pn} face {face} mip {m}: {:.3} % (p99 {:.3} %, bright {:.3} %) in {median:.3} s",
                     100.0 * random.rel_rmse,
                     100.0 * random.p99_rel,
                     100.0 * bright.rel_rmse
                 ));
             }
-            let _ = writeln!(text, "| {name} | {face} | all | | | | | **{total:.3}** |");
+            let _ = writeln!(
+                text,
+                "| {name} | {pn} | {face} | all | | | | | **{total:.3}** |"
+            );
         }
     }
     Ok(text)

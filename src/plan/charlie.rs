@@ -97,6 +97,9 @@ pub struct CharlieLevel {
     /// what the upsample smooths over; measured, reading 2x finer there took the ring's
     /// rel-RMSE from 0.26-0.47 % to 0.22-0.30 % at 2.7x the time).
     pub ring_top: u32,
+    /// The fraction of a texel's value its error may reach (the fast plan's
+    /// tolerance): mip 0's check of its upsampled rest ([`failed_tiles`]).
+    pub tolerance: f64,
     /// The face size at which the rest's part is summed ([`CharlieLevel::passes`]):
     /// mips >= 1 at [`REST_TEXELS_PER_WIDTH`] (at least [`MIN_REST_SIZE`]), mip 0 at
     /// most [`RING_REST_SIZE`]; never above `size`.
@@ -137,11 +140,15 @@ impl CharlieLevel {
     ///
     /// Why the split holds: the rest's part is the probe without its bright texels
     /// convolved with K (mips >= 1; the plan's source level puts 4 texels across the
-    /// kernel's width) or averaged along a whole great circle (mip 0), a smooth function
-    /// of R whose contrast the sparse threshold bounds, so walking it at every output
-    /// texel only resamples it; the sparse set's part follows K itself, kink at the
-    /// horizon included, or the exact arcs through the bright texels, and stays exact
-    /// per texel. Measured against the brute force per mip (`iblbake bench --charlie`,
+    /// kernel's width), a smooth function of R, so summing it at every output texel
+    /// only resamples it (measured 0.01-0.06 % rel-RMSE); the sparse set's part follows
+    /// K itself, kink at the horizon included, and stays exact per texel. Mip 0's rest
+    /// averaged along a great circle is smooth only where the rest has no compact
+    /// features (a feature puts a ridge as narrow as itself into the ring), so the
+    /// backend then walks one texel per output tile at full size ([`check_texels`]) and
+    /// every texel of the tiles where it differs from the upsample by more than the
+    /// tolerance ([`failed_tiles`]); the bright texels' exact arcs are added per texel.
+    /// Measured against the brute force per mip (`iblbake bench --charlie`,
     /// tests/charlie.rs).
     #[must_use]
     pub fn passes(&self) -> Vec<(CharlieLevel, CharliePart)> {
@@ -242,9 +249,15 @@ pub struct CharliePlan {
 
 impl CharliePlan {
     /// The plan of the chain `spec` (same sizes and roughness mapping) over a source
-    /// pyramid of `pyramid_levels` levels whose top face is `pyramid_top` (then halving).
+    /// pyramid of `pyramid_levels` levels whose top face is `pyramid_top` (then halving),
+    /// held to `tolerance` ([`CharlieLevel::tolerance`]).
     #[must_use]
-    pub fn new(spec: &SpecularPlan, pyramid_top: u32, pyramid_levels: usize) -> Self {
+    pub fn new(
+        spec: &SpecularPlan,
+        pyramid_top: u32,
+        pyramid_levels: usize,
+        tolerance: f64,
+    ) -> Self {
         let levels = spec
             .levels
             .iter()
@@ -260,6 +273,7 @@ impl CharliePlan {
                         cap_mu: [2.0; 2],
                         ring_points: 4 * RING_PER_TEXEL * spec.levels[0].size,
                         ring_top: spec.levels[0].size,
+                        tolerance,
                         rest_size: l.size.min(RING_REST_SIZE),
                     };
                 }
@@ -278,6 +292,7 @@ impl CharliePlan {
                     cap_mu: [0.1, 0.01].map(|f| falls_to(0.5 / alpha, f)),
                     ring_points: 0,
                     ring_top: 0,
+                    tolerance,
                     rest_size: (size / (TEXELS_PER_WIDTH as u32 / REST_TEXELS_PER_WIDTH))
                         .max(MIN_REST_SIZE)
                         .min(l.size),
@@ -286,6 +301,68 @@ impl CharliePlan {
             .collect();
         CharliePlan { levels }
     }
+}
+
+/// Mip 0's check of its upsampled rest, per output tile ([`CharlieLevel::passes`]):
+/// the texels walked again at full size first, [`CHECKS_PER_TILE`] a side in every
+/// tile of a cube of face `size` (indices, face-major, row-major, ascending).
+#[must_use]
+pub fn check_texels(size: u32) -> Vec<u32> {
+    use crate::plan::tiles::TILE;
+    let t = TILE.min(size);
+    let step = (t / CHECKS_PER_TILE).max(1);
+    let mut list = Vec::new();
+    for f in 0..6 {
+        for j in 0..size {
+            for i in 0..size {
+                let (ci, cj) = (i % t, j % t);
+                if ci % step == step / 2 && cj % step == step / 2 {
+                    list.push((f * size + j) * size + i);
+                }
+            }
+        }
+    }
+    list
+}
+
+/// Check texels per output tile side ([`check_texels`]).
+pub const CHECKS_PER_TILE: u32 = 1;
+
+/// The texels of every tile (face `size`) where a check texel's full-size rest `fine`
+/// differs from the upsampled `coarse` by more than `tolerance` of the texel's whole
+/// value `total` (luminance), the check texels themselves left out (they are exact):
+/// an estimate, per tile, of the upsample's error against the walk it replaces.
+#[must_use]
+pub fn failed_tiles(
+    checks: &[u32],
+    fine: &[[f32; 3]],
+    coarse: &Cubemap,
+    total: &Cubemap,
+    tolerance: f64,
+) -> Vec<u32> {
+    use crate::plan::tiles::{tiles_per_side, TILE};
+    use crate::texture::equirect::LUMINANCE;
+    let lum = |t: [f32; 3]| (0..3).map(|c| LUMINANCE[c] * f64::from(t[c])).sum::<f64>();
+    let size = coarse.size;
+    let (t, per_side) = (TILE.min(size), tiles_per_side(size));
+    let tile_of = |k: u32| {
+        let (f, i, j) = (k / (size * size), k % size, (k / size) % size);
+        (f * per_side + j / t) * per_side + i / t
+    };
+    let mut failed = vec![false; (6 * per_side * per_side) as usize];
+    for (&k, v) in checks.iter().zip(fine) {
+        let d = (lum(*v) - lum(coarse.texels[k as usize])).abs();
+        if d > tolerance * lum(total.texels[k as usize]) {
+            failed[tile_of(k) as usize] = true;
+        }
+    }
+    let mut is_check = vec![false; coarse.texels.len()];
+    for &k in checks {
+        is_check[k as usize] = true;
+    }
+    (0..6 * size * size)
+        .filter(|&k| failed[tile_of(k) as usize] && !is_check[k as usize])
+        .collect()
 }
 
 /// The mu > 1/(1 + h) (the peak of mu (1 - mu)^h) at which the kernel has fallen to
@@ -420,7 +497,7 @@ mod tests {
         use crate::plan::fast::{level_offsets, source_index, tiles_per_side};
         let spec = SpecularPlan::new(256, 16, RoughnessMapping::Linear).unwrap();
         let sizes = [64u32, 32, 16, 8];
-        let p = CharliePlan::new(&spec, 64, sizes.len());
+        let p = CharliePlan::new(&spec, 64, sizes.len(), 5e-3);
         let offsets = level_offsets(&sizes);
         let mut evaluations = [0u64; 2];
         for level in &p.levels[1..] {
@@ -485,7 +562,7 @@ mod tests {
     #[test]
     fn plan_follows_the_chain_and_its_levels_resolve_the_kernel() {
         let spec = SpecularPlan::new(256, 16, RoughnessMapping::Linear).unwrap();
-        let p = CharliePlan::new(&spec, 64, 4);
+        let p = CharliePlan::new(&spec, 64, 4, 5e-3);
         assert_eq!(p.levels.len(), 5);
         assert!(p.levels[0].is_ring() && p.levels[0].ring_points == 2048);
         let sizes: Vec<u32> = p.levels[1..].iter().map(|l| 64 >> l.source_level).collect();

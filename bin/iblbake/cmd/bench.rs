@@ -36,9 +36,9 @@ pub struct Args {
     /// 1024 (64 with --quick), into <output>-formats.
     #[arg(long)]
     formats: bool,
-    /// Only the Charlie (sheen) cube: per probe and face (128, 256, 512), every mip's
-    /// median time beside its error against the brute force, written to charlie.md in
-    /// the report folder.
+    /// Only the Charlie (sheen) cube: per probe, preset (draft, default) and face (128,
+    /// 256, 512), every mip's median time beside its error against the brute force,
+    /// written to charlie.md in the report folder.
     #[arg(long, conflicts_with_all = ["family", "formats"])]
     charlie: bool,
     /// With --formats or --charlie: the faces to run instead (comma-separated).
@@ -134,8 +134,13 @@ pub fn run(args: &Args) -> Result<()> {
         } else {
             args.face.clone()
         };
-        let text =
-            iblbake::bench::charlie::charlie_section(&cfg.probes, &faces, args.runs.min(3), &say)?;
+        let text = iblbake::bench::charlie::charlie_section(
+            &cfg.probes,
+            &[Preset::Draft, Preset::Default],
+            &faces,
+            args.runs.min(3),
+            &say,
+        )?;
         std::fs::create_dir_all(&cfg.out)?;
         let path = cfg.out.join("charlie.md");
         std::fs::write(

@@ -223,6 +223,22 @@ pub fn ring_texel(rest: &Cubemap, cells: &[RingCell], points: u32, r: [f32; 3]) 
     out
 }
 
+/// Mip 0's rest ring (no cells) at the full size of `level` for the texels `list`
+/// (indices into a cube of face `level.size`, face-major, row-major): the ridge
+/// check's tiles (`plan::charlie::ridge_texels`). Each texel is independent.
+#[must_use]
+pub fn ring_list(rest: &Cubemap, level: &CharlieLevel, list: &[u32]) -> Vec<[f32; 3]> {
+    let size = level.size;
+    list.par_iter()
+        .map(|&k| {
+            let face = CubeFace::ALL[(k / (size * size)) as usize % 6];
+            let (i, j) = (k % size, (k / size) % size);
+            let d = cube_texel_direction(face, i, j, size).as_vec3().to_array();
+            ring_texel(rest, &[], level.ring_points, d)
+        })
+        .collect()
+}
+
 /// The Charlie-prefiltered mip `level` from the sources (the pyramid without the sparse
 /// set, and the sparse set) or, for mip 0, from `rest` (the probe without the sparse set
 /// at the chain's top face) and the sparse set's `cells`; `part` of it

@@ -30,7 +30,9 @@ pub struct Params {
     /// Face size of the ring's rest.
     pub top_size: u32,
     /// Output tiles per face side (mips >= 1); 0 for the sparse set's part alone
-    /// (`CharliePart::Sun`: no runs, the kernel's exact normalisation).
+    /// (`CharliePart::Sun`: no runs, the kernel's exact normalisation). Mip 0: 0 for a
+    /// face, or the length of the texel list in `tile_runs` (`face` is then this
+    /// dispatch's offset into it).
     pub tiles_per_side: u32,
 }
 
@@ -200,7 +202,7 @@ pub fn prefilter_charlie(
                 half_k: level.half_k as f32,
                 ring: u32::from(ring),
                 top_size: rest.size,
-                tiles_per_side: if sun_only {
+                tiles_per_side: if sun_only || ring {
                     0
                 } else {
                     crate::plan::fast::tiles_per_side(size)
@@ -224,4 +226,58 @@ pub fn prefilter_charlie(
         size,
         texels: values.iter().map(|v| [v[0], v[1], v[2]]).collect(),
     })
+}
+
+/// Invocations per list dispatch (64 per workgroup, under the 65535 workgroups of one
+/// dispatch dimension).
+const LIST_CHUNK: u32 = 64 * 65_535;
+
+/// Mip 0's rest ring (no cells) at the full size of `level` for the texels `list`
+/// (`backend::cpu::charlie::ring_list` on the GPU).
+///
+/// # Errors
+/// [`crate::Error::Gpu`] if the device fails or a limit is exceeded.
+pub fn ring_list(
+    ctx: &GpuContext,
+    sources: &GpuSources,
+    rest: &Cubemap,
+    level: &CharlieLevel,
+    list: &[u32],
+) -> Result<Vec<[f32; 3]>> {
+    let len = list.len() as u32;
+    let dispatches = (0..len.div_ceil(LIST_CHUNK))
+        .map(|c| {
+            let params = Params {
+                size: level.size,
+                face: c * LIST_CHUNK,
+                count: level.ring_points,
+                sun_count: 0,
+                half_k: 0.0,
+                ring: 1,
+                top_size: rest.size,
+                tiles_per_side: len,
+            };
+            (params, (len - c * LIST_CHUNK).min(LIST_CHUNK))
+        })
+        .collect();
+    let mut tiles: Vec<[u32; 2]> = list.iter().map(|&k| [k, 0]).collect();
+    if tiles.is_empty() {
+        tiles.push([0, 0]);
+    }
+    let values = run(
+        ctx,
+        Pass {
+            top: rest
+                .texels
+                .iter()
+                .map(|t| [t[0], t[1], t[2], 1.0])
+                .collect(),
+            cells: vec![[0.0; 4]],
+            tiles,
+            runs: vec![[0u32; 2]],
+            dispatches,
+            sources,
+        },
+    )?;
+    Ok(values.iter().map(|v| [v[0], v[1], v[2]]).collect())
 }
