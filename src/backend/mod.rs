@@ -105,14 +105,16 @@ pub fn select(choice: BackendChoice, quality: Quality) -> Result<Selection> {
     }
     #[cfg(feature = "gpu")]
     {
-        match gpu::GpuContext::open() {
-            Ok(ctx) if choice == BackendChoice::Auto && ctx.adapter.device_type == "Cpu" => cpu(
-                Some(format!(
-                    "baking on the CPU: the only GPU adapter, {}, is a software rasteriser (use --backend gpu to force it)",
-                    ctx.adapter.name
-                )),
-            ),
-            Ok(ctx) => Ok(Selection {
+        let opened = if choice == BackendChoice::Auto {
+            gpu::GpuContext::open_hardware()
+        } else {
+            gpu::GpuContext::open().map(Ok)
+        };
+        match opened {
+            Ok(Err(name)) => cpu(Some(format!(
+                "baking on the CPU: the only GPU adapter, {name}, is a software rasteriser (use --backend gpu to force it)"
+            ))),
+            Ok(Ok(ctx)) => Ok(Selection {
                 backend: Backend::Gpu(Box::new(ctx)),
                 notice: None,
             }),

@@ -68,10 +68,30 @@ impl GpuContext {
     /// # Errors
     /// [`Error::Gpu`] saying what was tried when there is no adapter or no device.
     pub fn open() -> Result<GpuContext> {
+        Self::with_device(Self::adapter()?)
+    }
+
+    /// [`GpuContext::open`] for `--backend auto`: where the adapter wgpu picks is a
+    /// software rasteriser, its name, and no device is opened (creating one is most of
+    /// the probe's time on such a machine).
+    ///
+    /// # Errors
+    /// As [`GpuContext::open`].
+    pub fn open_hardware() -> Result<std::result::Result<GpuContext, String>> {
+        let adapter = Self::adapter()?;
+        let info = adapter.get_info();
+        if info.device_type == wgpu::DeviceType::Cpu {
+            return Ok(Err(info.name));
+        }
+        Self::with_device(adapter).map(Ok)
+    }
+
+    /// The adapter wgpu picks on the backends iblbake uses.
+    fn adapter() -> Result<wgpu::Adapter> {
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
         desc.backends = BACKENDS;
         let instance = wgpu::Instance::new(desc);
-        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+        pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
             power_preference: wgpu::PowerPreference::HighPerformance,
             force_fallback_adapter: false,
             compatible_surface: None,
@@ -81,7 +101,11 @@ impl GpuContext {
             reason: format!(
                 "no adapter on the Vulkan, Metal or DX12 backends ({e}); on Linux install a Vulkan driver, e.g. `apt-get install mesa-vulkan-drivers libvulkan1` for the software one"
             ),
-        })?;
+        })
+    }
+
+    /// A device and queue on `adapter`.
+    fn with_device(adapter: wgpu::Adapter) -> Result<GpuContext> {
         let info = adapter.get_info();
         let limits = adapter.limits();
         let mut required = wgpu::Limits::downlevel_defaults();
