@@ -1,7 +1,10 @@
 //! A branch-free f32 `x^y` for the CPU kernels' inner loops (the Charlie lobes' K(mu)):
 //! written so that a loop over a fixed lane count vectorises (no libm call, no branch),
-//! which `f32::powf` does not. Accuracy: relative error <= 2e-6 for results above
-//! 2^-126 (tested below against `f64::powf`); the GPU's `pow` is its own approximation
+//! which `f32::powf` does not. Accuracy: relative error <= 2e-6 + 2e-7 |y log2 x| for
+//! results above 2^-126 (tested below against `f64::powf`): the exponent y log2 x is
+//! an f32, so its rounding grows with it; where it is large the result is small (at
+//! |y log2 x| = 10, 2^-10 of the base's 1, and 4e-6 relative). The GPU's `pow` is its
+//! own approximation
 //! (WGSL promises no better than 2 ULP of exp2 and log2), so the backends still differ
 //! only in rounding.
 
@@ -60,7 +63,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn powf_is_within_2e_6_of_f64() {
+    fn powf_is_within_its_bound_of_f64() {
         let mut worst = 0.0f64;
         for k in 0..=20_000u32 {
             // Bases over (0, 2], dense near 1 (the kernel's 1 - mu), exponents 0.5..64.
@@ -71,10 +74,17 @@ mod tests {
                     continue;
                 }
                 let got = f64::from(powf(x, y));
-                worst = worst.max((got / want - 1.0).abs());
+                let bound = 2e-6 + 2e-7 * (f64::from(y) * f64::from(x).log2()).abs();
+                worst = worst.max((got / want - 1.0).abs() / bound);
             }
         }
-        assert!(worst <= 2e-6, "worst relative error {worst}");
+        // Over the bound nowhere, and within 10x of it somewhere (a bound that could be
+        // much smaller would not say what the approximation does).
+        assert!(worst <= 1.0, "worst error over its bound: {worst}");
+        assert!(
+            worst > 0.1,
+            "the bound is over 10x the worst error: {worst}"
+        );
         // Near 1 from below, where the kernel's base lives.
         for k in 1..1000 {
             let x = 1.0 - k as f32 * 1e-6;
