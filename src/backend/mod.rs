@@ -302,11 +302,9 @@ impl Backend {
             }
         };
         let mut out = rest_part.unwrap_or_else(|| Cubemap::new(level.size));
-        let coarse_rest = if level.is_ring() {
-            out.clone()
-        } else {
-            Cubemap::new(1)
-        };
+        // Mip 0 walked coarser keeps its upsampled rest for the check below.
+        let split_ring = level.is_ring() && level.rest_size < level.size;
+        let coarse_rest = split_ring.then(|| out.clone());
         if let Some(sun) = &sun_part {
             for (a, b) in out.texels.iter_mut().zip(&sun.texels) {
                 add(a, *b);
@@ -314,7 +312,7 @@ impl Backend {
         }
         // Mip 0 walked coarser: check texels in every tile walked at full size, then
         // every texel of the tiles where they disagree (`plan::charlie::failed_tiles`).
-        if level.is_ring() && level.rest_size < level.size {
+        if let Some(coarse_rest) = &coarse_rest {
             let ring_list = |list: &[u32]| -> Result<Vec<[f32; 3]>> {
                 Ok(match self {
                     Backend::Cpu => cpu::charlie::ring_list(rest, level, list),
@@ -329,7 +327,7 @@ impl Backend {
             let again = crate::plan::charlie::failed_tiles(
                 &checks,
                 &fine,
-                &coarse_rest,
+                coarse_rest,
                 &out,
                 level.tolerance,
             );
