@@ -28,7 +28,7 @@ struct Params {
 struct Texel {
     // Unit direction and solid angle (sr).
     dir_omega: vec4<f32>,
-    // Radiance x solid angle, RGB; w unused.
+    // Radiance x solid angle, RGB; w: the sparse texel's spread m2 (0: a point).
     weighted: vec4<f32>,
 }
 
@@ -63,6 +63,25 @@ fn add_texel(acc: ptr<function, Acc>, r: vec3<f32>, t: Texel) {
     (*acc).num += k * t.weighted.xyz;
 }
 
+// kernel_weight of a sparse texel of spread m2 = t.weighted.w, its clamp taken as the
+// texel's mean (plan::source::horizon_ramp, with 1 - mu^2 = q (2 - q)).
+fn add_sparse(acc: ptr<function, Acc>, r: vec3<f32>, t: Texel) {
+    let d = r - t.dir_omega.xyz;
+    let q = 0.5 * dot(d, d);
+    let tt = params.a2 + params.c * q;
+    let mu = 1.0 - q;
+    let e2 = 1.5 * t.weighted.w * q * (2.0 - q);
+    var ramp = max(mu, 0.0);
+    if (mu * mu < e2) {
+        let e = sqrt(e2);
+        let p = mu + e;
+        ramp = p * p / (4.0 * e);
+    }
+    let k = ramp / (tt * tt);
+    (*acc).den += k * t.dir_omega.w;
+    (*acc).num += k * t.weighted.xyz;
+}
+
 @compute @workgroup_size(8, 8, 1)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let n = params.size;
@@ -90,7 +109,7 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) lid:
     for (var k = sr.x; k < sr.y; k++) {
         let run = runs[k];
         for (var s = run.x; s < run.y; s++) {
-            add_texel(&extra, r, sun[s]);
+            add_sparse(&extra, r, sun[s]);
         }
     }
     var value = extra.num * params.sparse_norm;

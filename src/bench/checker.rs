@@ -168,6 +168,25 @@ fn kernel(mu: f64, a2: f64) -> f64 {
 /// radiance's variation across the kernel's scale is left (1e-3 of 1e-3).
 const FINENESS: f64 = 100.0;
 const DIM_FINENESS: f64 = 30.0;
+/// Sub-samples per side of a bright texel that R's horizon crosses (dim ones take
+/// `DIM_FINENESS / FINENESS` of it): the kink's error falls as its square.
+const HORIZON_SPLIT: f64 = 64.0;
+
+/// The mean polar angle, by area, of the band [c - h, c + h]: c + cot(c) (sin h - h cos
+/// h) / sin h (from the integrals of x sin(c + x) and sin(c + x) over [-h, h]). A
+/// sub-cell sampled at its mid-angle instead errs to first order by its offset, h / 3 in
+/// the polar row: at a small R.l that was 1-2 % of a rough mip's value near a polar sun.
+fn area_centroid(c: f64, h: f64) -> f64 {
+    // sin h - h cos h = h^3 / 3 - h^5 / 30 + h^7 / 840 - ..., by series where it cancels.
+    let odd = if h < 1e-2 {
+        let h2 = h * h;
+        h * h2 * (1.0 / 3.0 - h2 * (1.0 / 30.0 - h2 / 840.0))
+    } else {
+        h.sin() - h * h.cos()
+    };
+    let (sc, cc) = c.sin_cos();
+    c + cc * odd / (sc * h.sin())
+}
 
 /// The contract's P(R) (alpha = GGX alpha; 1 with `irradiance`: I(n), the cosine-weighted
 /// mean times 1 as the contract's I(n) is) at each direction in `dirs` (unit), summed
@@ -210,7 +229,7 @@ pub fn exact_prefiltered(probe: &Equirect, alpha: f64, dirs: &[DVec3]) -> Vec<[f
             let mut den = 0.0f64;
             for y in 0..h {
                 let (t0, t1) = (dtheta * f64::from(y), dtheta * f64::from(y + 1));
-                let tc = 0.5 * (t0 + t1);
+                let tc = area_centroid(0.5 * (t0 + t1), 0.5 * dtheta);
                 let (st, ct) = tc.sin_cos();
                 let omega = dphi * (t0.cos() - t1.cos());
                 // The texel's largest angular size.
@@ -225,7 +244,13 @@ pub fn exact_prefiltered(probe: &Equirect, alpha: f64, dirs: &[DVec3]) -> Vec<[f
                     let dist = (1.0 - mu).max(0.0).sqrt() * std::f64::consts::SQRT_2;
                     let m = alpha.max(dist).max(1e-6);
                     let k = (y * w + x) as usize;
-                    let s = ((fineness[k] * size / m).ceil() as u32).clamp(1, 64);
+                    let mut s = ((fineness[k] * size / m).ceil() as u32).clamp(1, 64);
+                    // A texel R's horizon crosses: the clamp's kink inside it is a first-
+                    // order error of each sub-cell it crosses, which no scale of the
+                    // smooth kernel bounds; split it finely ([`HORIZON_SPLIT`]).
+                    if mu.abs() < size {
+                        s = s.max((fineness[k] / FINENESS * HORIZON_SPLIT).ceil() as u32);
+                    }
                     let t = &texels[k];
                     let k_sum = if s == 1 {
                         kernel(mu, a2) * omega
@@ -238,7 +263,10 @@ pub fn exact_prefiltered(probe: &Equirect, alpha: f64, dirs: &[DVec3]) -> Vec<[f
                                 (t0 + dtheta * f64::from(b + 1) / f64::from(s)).cos(),
                             );
                             let sub_omega = dphi / f64::from(s) * (z0 - z1);
-                            let th = t0 + dtheta * (f64::from(b) + 0.5) / f64::from(s);
+                            let th = area_centroid(
+                                t0 + dtheta * (f64::from(b) + 0.5) / f64::from(s),
+                                0.5 * dtheta / f64::from(s),
+                            );
                             let (sst, sct) = th.sin_cos();
                             for a in 0..s {
                                 let p = p0 + dphi * (f64::from(a) + 0.5) / f64::from(s);

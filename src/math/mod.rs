@@ -6,6 +6,7 @@
 //! is measured against. Kernels that need f32 mirror them one to one.
 
 pub mod brdf;
+pub mod cell;
 pub mod direction;
 pub mod footprint;
 pub mod polygon;

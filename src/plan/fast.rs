@@ -124,9 +124,15 @@ pub struct FastKnobs {
 }
 
 /// The share of the tolerance the pyramid's terms are held to (`plan::certify`); the
-/// sparse clusters (`FastKnobs::aggregate`), level 0 and the interpolation of narrow mips
-/// take a fifth each.
+/// sparse clusters (`FastKnobs::aggregate`), the sparse texels' own quadrature
+/// ([`QUADRATURE_SHARE`]) and the interpolation of narrow mips take a fifth each, so a
+/// mip >= 1 sums to the tolerance; level 0, its own mip, takes [`LEVEL0_SHARE`].
 pub const PYRAMID_SHARE: f64 = 0.4;
+
+/// The share of the tolerance each sparse texel's point sample is held to: its
+/// midpoint rule against the narrowest lobe of mips >= 1 (`math::cell`), the texel split
+/// until it holds (`plan::source::SplitRule`).
+pub const QUADRATURE_SHARE: f64 = 0.2;
 
 /// The share of the tolerance level 0's cheap rule is held to (`AreaRule::tolerance`).
 pub const LEVEL0_SHARE: f64 = 0.2;
@@ -518,6 +524,14 @@ impl FastPlan {
                     f64::INFINITY
                 },
                 max_texels: 1 << 16,
+                split: crate::plan::source::SplitRule::new(
+                    spec.levels
+                        .iter()
+                        .skip(1)
+                        .map(|l| l.alpha)
+                        .fold(1.0, f64::min),
+                    QUADRATURE_SHARE * tolerance,
+                ),
             },
             aggregate: aggregate.max(0.0),
             tolerance: PYRAMID_SHARE * tolerance,

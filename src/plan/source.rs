@@ -7,7 +7,11 @@
     reason = "per-channel loops mirror the WGSL kernels"
 )]
 
-use crate::math::direction::{cube_texel_direction, equirect_texel_direction, CubeFace};
+use crate::math::cell::{
+    equirect_cell, equirect_part_rows, equirect_parts, ggx_curvature, split_for, Cell, Curvature,
+    PartRow,
+};
+use crate::math::direction::{cube_texel_direction, CubeFace};
 use crate::math::solid_angle::{
     cube_texel_solid_angle, equirect_texel_solid_angle, face_area_integral,
 };
@@ -30,6 +34,31 @@ pub struct SourceSet {
     pub weighted: [Vec<f32>; 3],
     /// Solid angle.
     pub omega: Vec<f32>,
+    /// Per texel of the sparse set, its mean squared chord distance from its direction
+    /// (`math::cell::Cell::m2`): how far its directions spread, which the kernels use to
+    /// take the horizon's kink as the texel's mean ([`horizon_ramp`]). Empty: every
+    /// texel a point (the pyramid's levels, whose kink the certificate bounds).
+    pub spread: Vec<f32>,
+}
+
+/// The mean of max(mu, 0) over a texel whose R.l is mu at its direction and spreads with
+/// variance `e2` / 3 (`e2` = 1.5 m2 (1 - mu^2): the texel's second moment `m2` taken as
+/// isotropic, projected on R's tangent): mu uniform on [mu - e, mu + e], so (mu + e)^2 /
+/// (4 e) where the texel straddles the horizon (|mu| < e) and max(mu, 0) elsewhere. The
+/// point sample's kink error is first order in the texel's size; this mean leaves the
+/// texel's shape against the uniform spread: at most 0.35 of the point's worst error
+/// off the poles, 0.6 of it on the polar wedges, whose spread is not isotropic
+/// (`tests::the_horizon_ramp_takes_the_clamp_as_the_texels_mean`). The kernels of both
+/// backends inline the same formula.
+#[must_use]
+pub fn horizon_ramp(mu: f32, e2: f32) -> f32 {
+    if mu * mu < e2 {
+        let e = e2.sqrt();
+        let p = mu + e;
+        p * p / (4.0 * e)
+    } else {
+        mu.max(0.0)
+    }
 }
 
 impl SourceSet {
@@ -53,6 +82,12 @@ impl SourceSet {
             c.push((v * omega) as f32);
         }
         self.omega.push(omega as f32);
+    }
+
+    /// [`SourceSet::push`] of a texel (or part of one) with its spread `m2`.
+    pub(crate) fn push_cell(&mut self, dir: DVec3, radiance: [f64; 3], omega: f64, m2: f64) {
+        self.push(dir, radiance, omega);
+        self.spread.push(m2 as f32);
     }
 
     /// The texels of a box-filtered cube level, in `source_index` order.
@@ -149,6 +184,7 @@ impl SourcePyramid {
             dir: self.all.dir.each_ref().map(|v| v[a..b].to_vec()),
             weighted: self.all.weighted.each_ref().map(|v| v[a..b].to_vec()),
             omega: self.all.omega[a..b].to_vec(),
+            spread: Vec::new(),
         }
     }
 
@@ -251,12 +287,92 @@ pub struct BrightRule {
     pub ratio: f64,
     /// ... at most this many (the brightest).
     pub max_texels: usize,
+    /// How each of them is sampled.
+    pub split: SplitRule,
+}
+
+impl BrightRule {
+    /// The same texels, one sample each (what the Charlie kernels read: the sheen lobes
+    /// are wide against a texel, and their sum is per output texel).
+    #[must_use]
+    pub fn whole(&self) -> BrightRule {
+        BrightRule {
+            split: SplitRule::WHOLE,
+            ..*self
+        }
+    }
+}
+
+/// Most parts per side a sparse texel is split into.
+pub const MAX_SPLIT: u32 = 8;
+
+/// Most samples the sparse set holds (28 bytes each): past it the splits are capped,
+/// the largest first.
+pub const MAX_SPARSE_SAMPLES: usize = 1 << 20;
+
+/// How a sparse texel becomes samples: split into s x s parts of exact solid angle, each
+/// at its centroid, with s the fewest (up to [`MAX_SPLIT`]) for which the midpoint rule
+/// holds `tolerance` of the texel's own contribution against the narrowest lobe it is
+/// summed against (`math::cell::midpoint_bound`). A texel's point sample at its centre
+/// is what a bright texel as wide as a fifth of a lobe cannot afford: on a 512 x 256
+/// probe that alone put a polar sun's mip 1 at 0.65 %.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SplitRule {
+    /// The narrowest lobe's curvature bound.
+    pub curvature: Curvature,
+    /// The midpoint rule's tolerance, a fraction of each texel's contribution (0: one
+    /// sample per texel, at its centroid).
+    pub tolerance: f64,
+}
+
+impl SplitRule {
+    /// The rule for lobes of GGX `alpha` and wider, at `tolerance`.
+    #[must_use]
+    pub fn new(alpha: f64, tolerance: f64) -> Self {
+        SplitRule {
+            curvature: ggx_curvature(alpha),
+            tolerance,
+        }
+    }
+
+    /// One sample per texel, at its centroid.
+    pub const WHOLE: SplitRule = SplitRule {
+        curvature: Curvature {
+            curvature: 0.0,
+            slope: 0.0,
+        },
+        tolerance: 0.0,
+    };
+
+    pub(crate) fn split(&self, part: impl Fn(u32, u32, u32) -> Cell) -> u32 {
+        split_for(self.tolerance, MAX_SPLIT, &self.curvature, part)
+    }
+}
+
+/// The largest split every texel may take so that the samples fit
+/// [`MAX_SPARSE_SAMPLES`] (the splits as wanted when they fit).
+pub(crate) fn split_cap(splits: &[u32]) -> u32 {
+    let total = |cap: u32| -> usize { splits.iter().map(|&s| (s.min(cap) as usize).pow(2)).sum() };
+    let mut cap = MAX_SPLIT;
+    while cap > 1 && total(cap) > MAX_SPARSE_SAMPLES {
+        cap -= 1;
+    }
+    cap
+}
+
+/// The texels above `rule.ratio` times the mean luminance `mean`, at most
+/// `rule.max_texels`, brightest first and ties by index (so the set never depends on
+/// sort stability or the thread count), from per-row lists of (luminance, index).
+pub(crate) fn brightest(mut bright: Vec<(f64, usize)>, rule: &BrightRule) -> Vec<usize> {
+    bright.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    bright.truncate(rule.max_texels);
+    bright.into_iter().map(|(_, k)| k).collect()
 }
 
 /// Picks the brightest texels (luminance above `rule.ratio` times the probe's
 /// solid-angle-weighted mean, at most `rule.max_texels` of them): returns a mask of
 /// them over the probe (for the source, where they count as black) and the sparse set
-/// itself, summed exactly.
+/// itself, each texel split by `rule.split`.
 #[must_use]
 pub fn split_sun(probe: &Equirect, rule: &BrightRule) -> (Vec<bool>, SourceSet) {
     let (w, h) = (probe.width, probe.height);
@@ -277,7 +393,7 @@ pub fn split_sun(probe: &Equirect, rule: &BrightRule) -> (Vec<bool>, SourceSet) 
         .collect();
     let mean = rows.iter().sum::<f64>() / (4.0 * std::f64::consts::PI);
     let threshold = rule.ratio * mean;
-    let mut bright: Vec<(f64, usize)> = (0..h)
+    let bright: Vec<(f64, usize)> = (0..h)
         .into_par_iter()
         .flat_map_iter(|y| {
             let start = (y * w) as usize;
@@ -294,19 +410,104 @@ pub fn split_sun(probe: &Equirect, rule: &BrightRule) -> (Vec<bool>, SourceSet) 
             found
         })
         .collect();
-    // Brightest first; ties by index, so the set never depends on sort stability.
-    bright.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-    bright.truncate(rule.max_texels);
+    let bright = brightest(bright, rule);
+    // The split and the parts' centroids depend on the row alone (a part's centroid
+    // is at its own phi centre, by symmetry): one entry per row that holds a texel.
+    let mut row_ids: Vec<u32> = bright.iter().map(|&k| k as u32 / w).collect();
+    row_ids.sort_unstable();
+    row_ids.dedup();
+    let row_split: Vec<u32> = row_ids
+        .par_iter()
+        .map(|&y| {
+            rule.split
+                .split(|s, a, b| equirect_cell(0, y, w, h, s, a, b))
+        })
+        .collect();
+    let split_of = |y: u32| row_split[row_ids.binary_search(&y).unwrap_or(0)];
+    let splits: Vec<u32> = bright.iter().map(|&k| split_of(k as u32 / w)).collect();
+    let cap = split_cap(&splits);
+    let parts: Vec<Vec<PartRow>> = row_ids
+        .par_iter()
+        .zip(&row_split)
+        .map(|(&y, &s)| equirect_part_rows(y, w, h, s.min(cap)))
+        .collect();
     let mut mask = vec![false; probe.len()];
     let mut sun = SourceSet::default();
-    for &(_, k) in &bright {
+    for &k in &bright {
         let (x, y) = (k as u32 % w, k as u32 / w);
         mask[k] = true;
-        sun.push(
-            equirect_texel_direction(x, y, w, h),
-            probe.texel(k).map(f64::from),
-            equirect_texel_solid_angle(y, w, h),
-        );
+        let radiance = probe.texel(k).map(f64::from);
+        let rows = &parts[row_ids.binary_search(&y).unwrap_or(0)];
+        for (dir, omega, m2) in equirect_parts(x, w, rows) {
+            sun.push_cell(dir, radiance, omega, m2);
+        }
     }
     (mask, sun)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::cell::equirect_cell;
+
+    /// A cell's mean of max(R.l, 0), by 400 x 400 midpoints of equal solid angle in
+    /// (phi, cos theta).
+    fn clamp_mean(x: u32, y: u32, w: u32, h: u32, r: DVec3) -> f64 {
+        let n = 400;
+        let (p0, p1) = (
+            std::f64::consts::TAU * (f64::from(x) / f64::from(w) - 0.5),
+            std::f64::consts::TAU * (f64::from(x + 1) / f64::from(w) - 0.5),
+        );
+        let (z0, z1) = (
+            (std::f64::consts::PI * f64::from(y) / f64::from(h)).cos(),
+            (std::f64::consts::PI * f64::from(y + 1) / f64::from(h)).cos(),
+        );
+        let mut sum = 0.0;
+        for b in 0..n {
+            let z = z0 + (z1 - z0) * (f64::from(b) + 0.5) / f64::from(n);
+            let st = (1.0 - z * z).max(0.0).sqrt();
+            for a in 0..n {
+                let p = p0 + (p1 - p0) * (f64::from(a) + 0.5) / f64::from(n);
+                sum += r.dot(DVec3::new(st * p.cos(), z, st * p.sin())).max(0.0);
+            }
+        }
+        sum / f64::from(n * n)
+    }
+
+    /// Where R's horizon crosses a texel, the ramp takes the clamp's mean over it to 0.35
+    /// of the point sample's worst error on texels off the poles (up to 2.3 : 1), and
+    /// to 0.6 of it on the polar wedges (whose spread is far from isotropic), over every
+    /// orientation and offset of the horizon through them. Planted: the ramp as the
+    /// plain clamp gives 1.
+    #[test]
+    fn the_horizon_ramp_takes_the_clamp_as_the_texels_mean() {
+        let (w, h) = (64, 32);
+        for (cells, share) in [
+            (&[(9, 16), (20, 7), (50, 4)][..], 0.35),
+            (&[(3, 0), (40, 31), (33, 1)][..], 0.6),
+        ] {
+            let (mut ramp_worst, mut point_worst) = (0.0f64, 0.0f64);
+            for &(x, y) in cells {
+                let cell = equirect_cell(x, y, w, h, 1, 0, 0);
+                let (e1, e2) = cell.dir.any_orthonormal_pair();
+                for turn in 0..8 {
+                    let t = f64::from(turn) * std::f64::consts::PI / 8.0;
+                    let side = e1 * t.cos() + e2 * t.sin();
+                    for k in -4..=4 {
+                        let mu = f64::from(k) * 0.25 * cell.reach;
+                        let r = (side * (1.0 - mu * mu).sqrt() + cell.dir * mu).normalize();
+                        let exact = clamp_mean(x, y, w, h, r);
+                        let e2 = 1.5 * cell.m2 * (1.0 - mu * mu);
+                        let ramp = f64::from(horizon_ramp(mu as f32, e2 as f32));
+                        ramp_worst = ramp_worst.max((ramp - exact).abs() / cell.reach);
+                        point_worst = point_worst.max((mu.max(0.0) - exact).abs() / cell.reach);
+                    }
+                }
+            }
+            assert!(
+            ramp_worst < share * point_worst,
+            "{cells:?}: ramp {ramp_worst} against the point's {point_worst} (of the texel's reach)"
+        );
+        }
+    }
 }

@@ -1,12 +1,13 @@
 //! The cube probe's twin of `plan::source::split_sun`: the same rule (luminance above
 //! `rule.ratio` times the probe's solid-angle-weighted mean, at most
 //! `rule.max_texels`, brightest first, ties by index), over the source cube's
-//! texels with their exact solid angles and centre directions.
+//! texels with their exact solid angles, each split as `rule.split` says into parts
+//! sampled at their centroids.
 
-use crate::math::direction::{cube_texel_direction, CubeFace};
+use crate::math::cell::{cube_cell, Cell};
+use crate::math::direction::CubeFace;
 use crate::math::solid_angle::face_area_integral;
-use crate::plan::source::BrightRule;
-use crate::plan::source::SourceSet;
+use crate::plan::source::{brightest, split_cap, BrightRule, SourceSet};
 use crate::texture::equirect::LUMINANCE;
 use crate::texture::CubeProbe;
 use rayon::prelude::*;
@@ -50,7 +51,7 @@ pub fn split_sun_cube(probe: &CubeProbe, rule: &BrightRule) -> (Vec<bool>, Sourc
         .collect();
     let mean = rows.iter().sum::<f64>() / (4.0 * std::f64::consts::PI);
     let threshold = rule.ratio * mean;
-    let mut bright: Vec<(f64, usize)> = (0..6 * nu)
+    let bright: Vec<(f64, usize)> = (0..6 * nu)
         .into_par_iter()
         .flat_map_iter(|row| {
             let mut found = Vec::new();
@@ -66,19 +67,41 @@ pub fn split_sun_cube(probe: &CubeProbe, rule: &BrightRule) -> (Vec<bool>, Sourc
             found
         })
         .collect();
-    bright.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-    bright.truncate(rule.max_texels);
+    let bright = brightest(bright, rule);
+    let texel = |k: usize| {
+        let (face, j, i) = (k / (nu * nu), (k / nu) % nu, k % nu);
+        let f = CubeFace::from_index(face).unwrap_or(CubeFace::PosX);
+        (f, i as u32, j as u32)
+    };
+    // The split depends on the texel's place on its face alone.
+    let splits: Vec<u32> = bright
+        .par_iter()
+        .map(|&k| {
+            let (_, i, j) = texel(k);
+            rule.split
+                .split(|s, a, b| cube_cell(CubeFace::PosZ, i, j, n, s, a, b))
+        })
+        .collect();
+    let cap = split_cap(&splits);
+    let cells: Vec<Vec<Cell>> = bright
+        .par_iter()
+        .zip(&splits)
+        .map(|(&k, &s)| {
+            let (f, i, j) = texel(k);
+            let s = s.min(cap);
+            (0..s * s)
+                .map(|p| cube_cell(f, i, j, n, s, p % s, p / s))
+                .collect()
+        })
+        .collect();
     let mut mask = vec![false; faces.len()];
     let mut sun = SourceSet::default();
-    for &(_, k) in &bright {
-        let (face, j, i) = (k / (nu * nu), (k / nu) % nu, k % nu);
+    for (&k, cells) in bright.iter().zip(&cells) {
         mask[k] = true;
-        let f = CubeFace::from_index(face).unwrap_or(CubeFace::PosX);
-        sun.push(
-            cube_texel_direction(f, i as u32, j as u32, n),
-            faces.texel(k).map(f64::from),
-            omegas[j][i],
-        );
+        let radiance = faces.texel(k).map(f64::from);
+        for c in cells {
+            sun.push_cell(c.dir, radiance, c.omega, c.m2);
+        }
     }
     (mask, sun)
 }

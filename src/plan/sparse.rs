@@ -51,6 +51,10 @@ struct Node {
     spread: f64,
     /// The largest angle from `dir` to one channel's weighted mean direction (radians).
     shift: f64,
+    /// The luminance-weighted mean squared chord distance of its texels' directions
+    /// from `dir`, their own spreads included (`SourceSet::spread`): the aggregate's
+    /// spread, for the horizon's kink.
+    m2: f64,
     /// Its texels: `set[texels[0]..texels[1]]`.
     texels: [u32; 2],
     /// Its children in `nodes` (empty for a leaf).
@@ -98,6 +102,9 @@ impl SparseTree {
                 set.weighted[c].push(sun.weighted[c][k]);
             }
             set.omega.push(sun.omega[k]);
+            if let Some(&m2) = sun.spread.get(k) {
+                set.spread.push(m2);
+            }
         }
         let keys: Vec<u64> = order.iter().map(|&(key, _)| key).collect();
         let texel = |k: usize| dir(order[k].1);
@@ -161,6 +168,9 @@ impl SparseTree {
                 set.weighted[c].push(weighted[c] as f32);
             }
             set.omega.push(omega as f32);
+            if !sun.spread.is_empty() {
+                set.spread.push(nd.m2 as f32);
+            }
         }
         SparseTree {
             set,
@@ -241,6 +251,7 @@ fn node(set: &SourceSet, [lo, hi]: [u32; 2], texel: &dyn Fn(usize) -> DVec3) -> 
     // eigenvalue is the spread's square.
     let (e1, e2) = dir.any_orthonormal_pair();
     let (mut sxx, mut sxy, mut syy, mut total) = (0.0, 0.0, 0.0, 0.0);
+    let mut m2 = 0.0;
     for k in lo..hi {
         let (l, w) = (texel(k), lum(k));
         let (x, y) = (l.dot(e1), l.dot(e2));
@@ -248,7 +259,10 @@ fn node(set: &SourceSet, [lo, hi]: [u32; 2], texel: &dyn Fn(usize) -> DVec3) -> 
         sxy += w * x * y;
         syy += w * y * y;
         total += w;
+        let own = set.spread.get(k).map_or(0.0, |&v| f64::from(v));
+        m2 += w * ((l - dir).length_squared() + own);
     }
+    let m2 = if total > 0.0 { m2 / total } else { 0.0 };
     let spread = if total > 0.0 {
         let (a, b, c) = (sxx / total, sxy / total, syy / total);
         (0.5 * (a + c) + (0.25 * (a - c).powi(2) + b * b).sqrt()).sqrt()
@@ -264,6 +278,7 @@ fn node(set: &SourceSet, [lo, hi]: [u32; 2], texel: &dyn Fn(usize) -> DVec3) -> 
         radius,
         spread,
         shift,
+        m2,
         texels: [lo as u32, hi as u32],
         children: [0, 0],
     }

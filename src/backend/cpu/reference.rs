@@ -23,6 +23,8 @@ struct Samples {
     dirs: Vec<DVec3>,
     radiance: Vec<[f64; 3]>,
     weight: Vec<f64>,
+    /// Per sample its spread m2 (`math::cell::Cell::m2`); empty: points.
+    spread: Vec<f64>,
 }
 
 /// Each probe texel split into `sub` x `sub` parts, each its own sample.
@@ -33,6 +35,7 @@ fn probe_samples(probe: &Equirect, sub: u32) -> Samples {
         dirs: vec![],
         radiance: vec![],
         weight: vec![],
+        spread: vec![],
     };
     for y in 0..hs {
         let dw = equirect_texel_solid_angle(y, ws, hs);
@@ -51,9 +54,72 @@ fn probe_samples(probe: &Equirect, sub: u32) -> Samples {
 
 pub use crate::backend::cpu::resample::{area_resample, area_resample_masked};
 
+/// The midpoint rule's tolerance, per texel of its own contribution, for the texels
+/// brighter than [`BRIGHT_RATIO`] times the mean (`math::cell::midpoint_bound`) ...
+pub const BRIGHT_TOLERANCE: f64 = 1e-4;
+/// ... and for the rest: over a region of one radiance the numerator's and the
+/// denominator's errors are the same fraction and cancel, so only the radiance's
+/// variation across a lobe carries it.
+pub const DIM_TOLERANCE: f64 = 1e-3;
+/// Texels brighter than this many times the probe's mean luminance are bright.
+pub const BRIGHT_RATIO: f64 = 4.0;
+
+/// A probe as samples for lobes of GGX `alpha`: each texel split into s x s parts of
+/// exact solid angle, each at its centroid with its spread (for the horizon's kink,
+/// `plan::source::horizon_ramp`), with s the fewest (at most 16) that holds the
+/// midpoint bound to [`BRIGHT_TOLERANCE`] or [`DIM_TOLERANCE`]. A part's centroid
+/// is at its own phi centre, so the splits and the parts' rows are taken per row.
+fn specular_samples(probe: &Equirect, alpha: f64) -> Samples {
+    use crate::math::cell::{
+        equirect_cell, equirect_part_rows, equirect_parts, ggx_curvature, split_for, PartRow,
+    };
+    use crate::texture::equirect::LUMINANCE;
+    let (w, h) = (probe.width, probe.height);
+    let k = ggx_curvature(alpha);
+    let lum = |t: [f32; 3]| (0..3).map(|c| LUMINANCE[c] * f64::from(t[c])).sum::<f64>();
+    let mean = (0..h)
+        .map(|y| {
+            (0..w)
+                .map(|x| lum(probe.texel((y * w + x) as usize)))
+                .sum::<f64>()
+                * equirect_texel_solid_angle(y, w, h)
+        })
+        .sum::<f64>()
+        / (4.0 * PI);
+    // Per row, per class (dim, bright): its split's part rows.
+    let rows: Vec<[Vec<PartRow>; 2]> = (0..h)
+        .into_par_iter()
+        .map(|y| {
+            [DIM_TOLERANCE, BRIGHT_TOLERANCE].map(|tol| {
+                let s = split_for(tol, 16, &k, |s, a, b| equirect_cell(0, y, w, h, s, a, b));
+                equirect_part_rows(y, w, h, s)
+            })
+        })
+        .collect();
+    let mut out = Samples {
+        dirs: vec![],
+        radiance: vec![],
+        weight: vec![],
+        spread: vec![],
+    };
+    for y in 0..h {
+        for x in 0..w {
+            let t = probe.texel((y * w + x) as usize);
+            let class = usize::from(lum(t) > BRIGHT_RATIO * mean);
+            for (dir, omega, m2) in equirect_parts(x, w, &rows[y as usize][class]) {
+                out.dirs.push(dir);
+                out.radiance.push(t.map(f64::from));
+                out.weight.push(omega);
+                out.spread.push(m2);
+            }
+        }
+    }
+    out
+}
+
 /// Levels >= 1: P(R) = Integral L D(h) max(R.l, 0) dl / Integral D(h) max(R.l, 0) dl with
-/// n = v = R, summed over every probe texel. Probe texels are sub-sampled when the lobe
-/// is narrow against them (sub = ceil(2 texel angle / alpha), at most 16).
+/// n = v = R, summed over every probe texel. Probe texels are split where the lobe is
+/// narrow against them, by the midpoint rule's bound ([`specular_samples`]).
 #[must_use]
 pub fn specular(probe: &Equirect, level: &SpecularLevel) -> Cubemap {
     let kernel = specular_kernel(probe, level);
@@ -68,9 +134,7 @@ pub fn specular_at(probe: &Equirect, level: &SpecularLevel, dirs: &[DVec3]) -> V
 }
 
 fn specular_kernel(probe: &Equirect, level: &SpecularLevel) -> impl Fn(DVec3) -> [f64; 3] + Sync {
-    let texel_angle = PI / f64::from(probe.height);
-    let sub = ((2.0 * texel_angle / level.alpha.max(1e-6)).ceil() as u32).clamp(1, 16);
-    let s = probe_samples(probe, sub);
+    let s = specular_samples(probe, level.alpha);
     let alpha = level.alpha;
     move |r: DVec3| {
         let mut num = [0.0f64; 3];
@@ -78,11 +142,19 @@ fn specular_kernel(probe: &Equirect, level: &SpecularLevel) -> impl Fn(DVec3) ->
         for k in 0..s.dirs.len() {
             let l = s.dirs[k];
             let r_dot_l = r.dot(l);
-            if r_dot_l <= 0.0 {
+            // The clamp as the part's mean over its spread (`plan::source::horizon_ramp`).
+            let e2 = 1.5 * s.spread[k] * (1.0 - r_dot_l * r_dot_l);
+            let ramp = if r_dot_l * r_dot_l < e2 {
+                let e = e2.sqrt();
+                (r_dot_l + e).powi(2) / (4.0 * e)
+            } else {
+                r_dot_l.max(0.0)
+            };
+            if ramp <= 0.0 {
                 continue;
             }
             let h = (l + r).normalize();
-            let w = d_ggx(r.dot(h), alpha) * r_dot_l * s.weight[k];
+            let w = d_ggx(r.dot(h), alpha) * ramp * s.weight[k];
             den += w;
             for c in 0..3 {
                 num[c] += s.radiance[k][c] * w;

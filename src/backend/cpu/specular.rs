@@ -75,10 +75,21 @@ impl Kernel {
         (1.0 - q).max(0.0) / (t * t)
     }
 
+    /// [`Kernel::weight`] of a texel of spread `m2`, its clamp taken as the texel's mean
+    /// (`plan::source::horizon_ramp`, with 1 - mu^2 = q (2 - q)).
+    #[inline(always)]
+    fn weight_spread(&self, x: f32, y: f32, z: f32, m2: f32) -> f32 {
+        let (dx, dy, dz) = (self.r[0] - x, self.r[1] - y, self.r[2] - z);
+        let q = 0.5 * (dx * dx + dy * dy + dz * dz);
+        let t = self.a2 + self.c * q;
+        let e2 = 1.5 * m2 * q * (2.0 - q);
+        crate::plan::source::horizon_ramp(1.0 - q, e2) / (t * t)
+    }
+
     /// Adds `src[lo..hi]` into `acc`: whole chunks lane by lane, the rest into the first
     /// lanes, so the order is fixed per texel.
     #[inline(always)]
-    fn sum(&self, src: &SourceSet, lo: usize, hi: usize, acc: &mut Acc) {
+    fn sum<const SPREAD: bool>(&self, src: &SourceSet, lo: usize, hi: usize, acc: &mut Acc) {
         const ZERO: [f32; LANES] = [0.0; LANES];
         // Fixed-size views keep the lane loop free of bounds checks, so it vectorises.
         let chunk = |v: &[f32], k: usize| -> [f32; LANES] {
@@ -101,8 +112,13 @@ impl Kernel {
                 chunk(&src.weighted[1], k),
                 chunk(&src.weighted[2], k),
             );
+            let m2 = if SPREAD { chunk(&src.spread, k) } else { ZERO };
             for l in 0..LANES {
-                let kw = self.weight(x[l], y[l], z[l]);
+                let kw = if SPREAD {
+                    self.weight_spread(x[l], y[l], z[l], m2[l])
+                } else {
+                    self.weight(x[l], y[l], z[l])
+                };
                 acc.den[l] += kw * w[l];
                 acc.num[0][l] += kw * r[l];
                 acc.num[1][l] += kw * g[l];
@@ -111,7 +127,11 @@ impl Kernel {
             k += LANES;
         }
         for (l, i) in (whole..hi).enumerate() {
-            let kw = self.weight(src.dir[0][i], src.dir[1][i], src.dir[2][i]);
+            let (x, y, z) = (src.dir[0][i], src.dir[1][i], src.dir[2][i]);
+            let kw = match src.spread.get(i) {
+                Some(&m2) if SPREAD => self.weight_spread(x, y, z, m2),
+                _ => self.weight(x, y, z),
+            };
             acc.den[l] += kw * src.omega[i];
             for c in 0..3 {
                 acc.num[c][l] += kw * src.weighted[c][i];
@@ -176,6 +196,9 @@ fn gather(set: &SourceSet, runs: &[[u32; 2]]) -> SourceSet {
             out.weighted[c].extend_from_slice(&set.weighted[c][lo..hi]);
         }
         out.omega.extend_from_slice(&set.omega[lo..hi]);
+        if let Some(s) = set.spread.get(lo..hi) {
+            out.spread.extend_from_slice(s);
+        }
     }
     out
 }
@@ -207,9 +230,9 @@ impl pulp::WithSimd for TileSum<'_> {
                 c: self.c,
             };
             let mut acc = Acc::default();
-            kernel.sum(self.source, 0, self.source.len(), &mut acc);
+            kernel.sum::<false>(self.source, 0, self.source.len(), &mut acc);
             let mut extra = Acc::default();
-            kernel.sum(self.bright, 0, self.bright.len(), &mut extra);
+            kernel.sum::<true>(self.bright, 0, self.bright.len(), &mut extra);
             out.push(resolve(&acc, &extra, self.sparse_norm));
         }
         out

@@ -51,7 +51,7 @@ fn texels(set: &SourceSet) -> Vec<GpuTexel> {
                 set.weighted[0][k],
                 set.weighted[1][k],
                 set.weighted[2][k],
-                0.0,
+                set.spread.get(k).copied().unwrap_or(0.0),
             ],
         })
         .collect();

@@ -185,6 +185,7 @@ fn the_table_is_as_strict_as_the_bounds() {
                 radius: 0.05 * f(7, 3),
                 spread: 0.02 * f(13, 5),
                 shift: 0.002 * f(17, 11),
+                m2: 0.0,
                 texels: [0, 0],
                 children: [0, 0],
             };
