@@ -30,9 +30,7 @@ fn charlie_products(probe: &Equirect, face: u32, backend: &Backend) -> Vec<Cubem
     let rest = rest.unwrap();
     let cells = ring_cells(&top, &rest);
     let tree = iblbake::plan::sparse::SparseTree::new(&sun);
-    // As the bake: the Charlie kernels read the texels whole.
-    let (_, whole) = split_sun(probe, &fast.bright.whole());
-    let src = backend.sources(&pyramid, &whole, &tree).unwrap();
+    let src = backend.sources(&pyramid, &sun, &tree).unwrap();
     let charlie = CharliePlan::new(
         &plan,
         pyramid.sizes()[0],

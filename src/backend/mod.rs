@@ -57,11 +57,11 @@ pub struct BackendLabel {
 pub struct Sources<'a> {
     /// The box-filtered source pyramid (the probe without the sparse set).
     pub pyramid: &'a SourcePyramid,
-    /// The sparse bright set, one sample per texel (what the Charlie kernels read,
-    /// whole).
+    /// The sparse bright set, each texel split as the plan's `BrightRule::split` says
+    /// (the Charlie kernels read it whole).
     pub sun: &'a SourceSet,
-    /// The same texels as a tree (`plan::sparse`), each split as the plan's
-    /// `BrightRule::split` says: what the specular and irradiance kernels sum.
+    /// The same set as a tree (`plan::sparse`): what the specular and irradiance kernels
+    /// sum.
     pub sparse: &'a SparseTree,
     #[cfg(feature = "gpu")]
     resident: Option<gpu::specular::GpuSources>,

@@ -185,14 +185,8 @@ pub fn compute<'a>(
             };
             let pyramid = crate::plan::source::SourcePyramid::from_cube(&rest, fast.source_size);
             let tree = crate::plan::sparse::SparseTree::new(&sun);
-            // The Charlie kernels read the set whole (`BrightRule::whole`).
-            let whole = if outs.has(Output::Charlie) && sun.len() > sparse_count(&sparse) {
-                Some(probe_stages::split_sun(any, &fast.bright.whole()).1)
-            } else {
-                None
-            };
             clock.done(Stage::Level0AndSource { sparse: sun.len() });
-            let sources = backend.sources(&pyramid, whole.as_ref().unwrap_or(&sun), &tree)?;
+            let sources = backend.sources(&pyramid, &sun, &tree)?;
             if backend.uploads() {
                 clock.done(Stage::Upload);
             }
@@ -235,9 +229,4 @@ pub fn compute<'a>(
         clock.done(Stage::Lut(plan.variant));
     }
     Ok(p)
-}
-
-/// How many texels a mask holds.
-fn sparse_count(mask: &[bool]) -> usize {
-    mask.iter().filter(|&&b| b).count()
 }

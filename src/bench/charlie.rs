@@ -62,6 +62,12 @@ pub fn exact_ring(top: &Cubemap, r: DVec3) -> [f64; 3] {
     acc.map(|v| v / TAU)
 }
 
+/// Texels brighter than this many times the probe's mean luminance are split
+/// ([`CharlieReference::new`]) ...
+pub const BRIGHT_RATIO: f64 = 4.0;
+/// ... into this many sub-texels per side.
+pub const BRIGHT_SPLIT: u32 = 8;
+
 /// The brute-force Charlie prefilter of one probe: every texel's (direction, solid
 /// angle, radiance), and the level-0 reference (the probe box-filtered by the fine
 /// rule) for the ring.
@@ -71,18 +77,45 @@ pub struct CharlieReference {
 }
 
 impl CharlieReference {
-    /// The reference of `probe`, its ring on a level 0 of face `face`.
+    /// The reference of `probe`, its ring on a level 0 of face `face`. Texels brighter
+    /// than [`BRIGHT_RATIO`] times the mean luminance are summed as [`BRIGHT_SPLIT`]^2
+    /// sub-texels of the probe's grid refined (centres and exact solid angles): at their
+    /// centres alone a 256 x 128 sun probe's mip 1 read 18 % off at p99 against the same
+    /// probe refined 4 x 4. Over the dim ones the numerator's and denominator's errors
+    /// cancel.
     #[must_use]
     pub fn new(probe: &Equirect, face: u32) -> Self {
         let (w, h) = (probe.width, probe.height);
+        let lum = |t: [f32; 3]| {
+            0.2126 * f64::from(t[0]) + 0.7152 * f64::from(t[1]) + 0.0722 * f64::from(t[2])
+        };
+        let mean = (0..h)
+            .map(|y| {
+                (0..w)
+                    .map(|x| lum(probe.texel((y * w + x) as usize)))
+                    .sum::<f64>()
+                    * equirect_texel_solid_angle(y, w, h)
+            })
+            .sum::<f64>()
+            / (4.0 * std::f64::consts::PI);
         let texels = (0..h)
             .flat_map(|y| (0..w).map(move |x| (x, y)))
-            .map(|(x, y)| {
-                (
-                    equirect_texel_direction(x, y, w, h),
-                    equirect_texel_solid_angle(y, w, h),
-                    probe.texel((y * w + x) as usize).map(f64::from),
-                )
+            .flat_map(|(x, y)| {
+                let t = probe.texel((y * w + x) as usize);
+                let s = if lum(t) > BRIGHT_RATIO * mean {
+                    BRIGHT_SPLIT
+                } else {
+                    1
+                };
+                let rad = t.map(f64::from);
+                (0..s * s).map(move |p| {
+                    let (xs, ys) = (x * s + p % s, y * s + p / s);
+                    (
+                        equirect_texel_direction(xs, ys, w * s, h * s),
+                        equirect_texel_solid_angle(ys, w * s, h * s),
+                        rad,
+                    )
+                })
             })
             .collect();
         let (top, _) = crate::backend::cpu::resample::area_resample_masked(

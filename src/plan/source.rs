@@ -291,18 +291,6 @@ pub struct BrightRule {
     pub split: SplitRule,
 }
 
-impl BrightRule {
-    /// The same texels, one sample each (what the Charlie kernels read: the sheen lobes
-    /// are wide against a texel, and their sum is per output texel).
-    #[must_use]
-    pub fn whole(&self) -> BrightRule {
-        BrightRule {
-            split: SplitRule::WHOLE,
-            ..*self
-        }
-    }
-}
-
 /// Most parts per side a sparse texel is split into.
 pub const MAX_SPLIT: u32 = 8;
 

@@ -119,7 +119,7 @@ fn specular_samples(probe: &Equirect, alpha: f64) -> Samples {
 
 /// Levels >= 1: P(R) = Integral L D(h) max(R.l, 0) dl / Integral D(h) max(R.l, 0) dl with
 /// n = v = R, summed over every probe texel. Probe texels are split where the lobe is
-/// narrow against them, by the midpoint rule's bound ([`specular_samples`]).
+/// narrow against them, by the midpoint rule's bound (`specular_samples`).
 #[must_use]
 pub fn specular(probe: &Equirect, level: &SpecularLevel) -> Cubemap {
     let kernel = specular_kernel(probe, level);
