@@ -168,9 +168,9 @@ fn kernel(mu: f64, a2: f64) -> f64 {
 /// radiance's variation across the kernel's scale is left (1e-3 of 1e-3).
 const FINENESS: f64 = 100.0;
 const DIM_FINENESS: f64 = 30.0;
-/// Sub-samples per side of a bright texel that R's horizon crosses (dim ones take
-/// `DIM_FINENESS / FINENESS` of it): the kink's error falls as its square.
-const HORIZON_SPLIT: f64 = 64.0;
+/// Sub-samples per side of a bright texel that R's horizon crosses: the kink's error
+/// falls as its square.
+const HORIZON_SPLIT: u32 = 64;
 
 /// The mean polar angle, by area, of the band [c - h, c + h]: c + cot(c) (sin h - h cos
 /// h) / sin h (from the integrals of x sin(c + x) and sin(c + x) over [-h, h]). A
@@ -245,11 +245,13 @@ pub fn exact_prefiltered(probe: &Equirect, alpha: f64, dirs: &[DVec3]) -> Vec<[f
                     let m = alpha.max(dist).max(1e-6);
                     let k = (y * w + x) as usize;
                     let mut s = ((fineness[k] * size / m).ceil() as u32).clamp(1, 64);
-                    // A texel R's horizon crosses: the clamp's kink inside it is a first-
-                    // order error of each sub-cell it crosses, which no scale of the
-                    // smooth kernel bounds; split it finely ([`HORIZON_SPLIT`]).
-                    if mu.abs() < size {
-                        s = s.max((fineness[k] / FINENESS * HORIZON_SPLIT).ceil() as u32);
+                    // A bright texel R's horizon crosses: the clamp's kink inside it is a
+                    // first-order error of each sub-cell it crosses, which no scale of the
+                    // smooth kernel bounds; split it finely ([`HORIZON_SPLIT`]). Over a
+                    // dim one the kink takes the same fraction from the numerator and
+                    // the denominator.
+                    if mu.abs() < size && fineness[k] == FINENESS {
+                        s = s.max(HORIZON_SPLIT);
                     }
                     let t = &texels[k];
                     let k_sum = if s == 1 {
