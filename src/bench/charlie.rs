@@ -87,17 +87,11 @@ impl CharlieReference {
     pub fn new(probe: &Equirect, face: u32) -> Self {
         let (w, h) = (probe.width, probe.height);
         let lum = |t: [f32; 3]| {
-            0.2126 * f64::from(t[0]) + 0.7152 * f64::from(t[1]) + 0.0722 * f64::from(t[2])
+            (0..3)
+                .map(|c| crate::texture::equirect::LUMINANCE[c] * f64::from(t[c]))
+                .sum::<f64>()
         };
-        let mean = (0..h)
-            .map(|y| {
-                (0..w)
-                    .map(|x| lum(probe.texel((y * w + x) as usize)))
-                    .sum::<f64>()
-                    * equirect_texel_solid_angle(y, w, h)
-            })
-            .sum::<f64>()
-            / (4.0 * std::f64::consts::PI);
+        let mean = crate::plan::source::mean_luminance(probe);
         let texels = (0..h)
             .flat_map(|y| (0..w).map(move |x| (x, y)))
             .flat_map(|(x, y)| {

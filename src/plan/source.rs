@@ -357,17 +357,14 @@ pub(crate) fn brightest(mut bright: Vec<(f64, usize)>, rule: &BrightRule) -> Vec
     bright.into_iter().map(|(_, k)| k).collect()
 }
 
-/// Picks the brightest texels (luminance above `rule.ratio` times the probe's
-/// solid-angle-weighted mean, at most `rule.max_texels` of them): returns a mask of
-/// them over the probe (for the source, where they count as black) and the sparse set
-/// itself, each texel split by `rule.split`.
+/// The probe's solid-angle-weighted mean luminance (`LUMINANCE`): rows side by side,
+/// each summed in order and the row sums added in row order, so it does not depend on
+/// the thread count; for_each matches the storage kind once per row
+/// (`TexelIter::fold`), not per texel.
 #[must_use]
-pub fn split_sun(probe: &Equirect, rule: &BrightRule) -> (Vec<bool>, SourceSet) {
+pub fn mean_luminance(probe: &Equirect) -> f64 {
     let (w, h) = (probe.width, probe.height);
     let lum = |t: [f32; 3]| (0..3).map(|c| LUMINANCE[c] * f64::from(t[c])).sum::<f64>();
-    // Rows side by side, each summed in order and the row sums added in row order, so
-    // the mean (and the set) do not depend on the thread count; for_each matches the
-    // storage kind once per row (`TexelIter::fold`), not per texel.
     let rows: Vec<f64> = (0..h)
         .into_par_iter()
         .map(|y| {
@@ -379,7 +376,18 @@ pub fn split_sun(probe: &Equirect, rule: &BrightRule) -> (Vec<bool>, SourceSet) 
             sum * equirect_texel_solid_angle(y, w, h)
         })
         .collect();
-    let mean = rows.iter().sum::<f64>() / (4.0 * std::f64::consts::PI);
+    rows.iter().sum::<f64>() / (4.0 * std::f64::consts::PI)
+}
+
+/// Picks the brightest texels (luminance above `rule.ratio` times the probe's
+/// solid-angle-weighted mean, at most `rule.max_texels` of them): returns a mask of
+/// them over the probe (for the source, where they count as black) and the sparse set
+/// itself, each texel split by `rule.split`.
+#[must_use]
+pub fn split_sun(probe: &Equirect, rule: &BrightRule) -> (Vec<bool>, SourceSet) {
+    let (w, h) = (probe.width, probe.height);
+    let lum = |t: [f32; 3]| (0..3).map(|c| LUMINANCE[c] * f64::from(t[c])).sum::<f64>();
+    let mean = mean_luminance(probe);
     let threshold = rule.ratio * mean;
     let bright: Vec<(f64, usize)> = (0..h)
         .into_par_iter()

@@ -15,7 +15,6 @@ use crate::plan::specular::SpecularLevel;
 use crate::texture::{Cubemap, Equirect};
 use glam::DVec3;
 use rayon::prelude::*;
-use std::f64::consts::PI;
 
 /// A probe as weighted point samples: direction, radiance and solid angle of every
 /// (sub-)texel centre.
@@ -77,15 +76,7 @@ fn specular_samples(probe: &Equirect, alpha: f64) -> Samples {
     let (w, h) = (probe.width, probe.height);
     let k = ggx_curvature(alpha);
     let lum = |t: [f32; 3]| (0..3).map(|c| LUMINANCE[c] * f64::from(t[c])).sum::<f64>();
-    let mean = (0..h)
-        .map(|y| {
-            (0..w)
-                .map(|x| lum(probe.texel((y * w + x) as usize)))
-                .sum::<f64>()
-                * equirect_texel_solid_angle(y, w, h)
-        })
-        .sum::<f64>()
-        / (4.0 * PI);
+    let mean = crate::plan::source::mean_luminance(probe);
     // Per row, per class (dim, bright): its split's part rows.
     let rows: Vec<[Vec<PartRow>; 2]> = (0..h)
         .into_par_iter()
