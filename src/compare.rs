@@ -15,6 +15,8 @@ pub struct CubeError {
     pub p99_rel: f64,
     /// Largest lum(f) / lum(r) over texels.
     pub max_ratio: f64,
+    /// Largest |lum(f) - lum(r)| / lum(r) over texels.
+    pub max_rel: f64,
 }
 
 /// Compares `got` with `want` (same size).
@@ -80,6 +82,7 @@ fn texel_error(texels: impl Iterator<Item = (f64, [f64; 3], [f64; 3])>) -> CubeE
         }
     }
     rel.sort_by(f64::total_cmp);
+    let max_rel = rel.iter().copied().fold(0.0, f64::max);
     let p99 = if rel.is_empty() {
         0.0
     } else {
@@ -93,6 +96,7 @@ fn texel_error(texels: impl Iterator<Item = (f64, [f64; 3], [f64; 3])>) -> CubeE
         },
         p99_rel: p99,
         max_ratio,
+        max_rel,
     }
 }
 

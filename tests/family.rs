@@ -25,7 +25,8 @@ fn bake(
 /// The default holds its tolerance on a fresh draw of the family every run: the seed is
 /// the clock's unless `IBLBAKE_FAMILY=seed,count` names one (and more members), and is
 /// printed, so a failure is reproducible. Every mip, every stratum (the texels within
-/// reach of a sun included), rel-RMSE and p99 per texel, against the independent checker.
+/// reach of a sun included), rel-RMSE and p99 per texel, against the independent checker;
+/// level 0 at every checked texel.
 #[test]
 #[ignore = "slow: ~50 s, three generated probes against the f64 checker"]
 fn the_default_holds_its_tolerance_on_a_fresh_seeded_family() {
@@ -64,17 +65,21 @@ fn the_default_holds_its_tolerance_on_a_fresh_seeded_family() {
             .into_iter()
             .fold(0.0, f64::max);
             eprintln!(
-                "  {:44} mip {lvl}: worst stratum {:.3}% p99 {:.3}%",
+                "  {:44} mip {lvl}: worst stratum {:.3}% p99 {:.3}% max {:.3}%",
                 m.name,
                 100.0 * worst,
-                100.0 * c.p99
+                100.0 * c.p99,
+                100.0 * c.max
             );
-            if worst > tolerance || c.p99 > tolerance {
+            // Level 0's rule bounds every texel (`AreaRule`): held at its largest error,
+            // where one texel that read pure sky beside a polar sun hid in the p99.
+            if worst > tolerance || c.p99 > tolerance || (lvl == 0 && c.max > tolerance) {
                 failures.push(format!(
-                    "{} mip {lvl}: rel-RMSE {:.3}% p99 {:.3}% over {:.2}%",
+                    "{} mip {lvl}: rel-RMSE {:.3}% p99 {:.3}% max {:.3}% over {:.2}%",
                     m.name,
                     100.0 * worst,
                     100.0 * c.p99,
+                    100.0 * c.max,
                     100.0 * tolerance
                 ));
             }
@@ -107,6 +112,27 @@ fn family_report() {
             Ok("draft") => iblbake::plan::settings::QualityName::Draft.into(),
             _ => iblbake::plan::settings::QualityName::Default.into(),
         };
+        // IBLBAKE_FAMILY_KNOBS="sun_ratio=64,aggregate=0": the default's knobs, changed.
+        let quality = match std::env::var("IBLBAKE_FAMILY_KNOBS") {
+            Ok(spec) => {
+                let mut k = iblbake::plan::fast::Preset::Default.knobs();
+                for kv in spec.split(',') {
+                    let (key, v) = kv.split_once('=').unwrap();
+                    let v: f64 = v.parse().unwrap();
+                    match key {
+                        "sun_ratio" => k.sun_ratio = v,
+                        "aggregate" => k.aggregate = v,
+                        "tolerance" => k.tolerance = v,
+                        "per_lobe" => k.per_lobe = v,
+                        "cone_lobes" => k.cone_lobes = v,
+                        "min_near_ratio" => k.min_near_ratio = v,
+                        _ => panic!("unknown knob {key}"),
+                    }
+                }
+                iblbake::plan::settings::Quality::Custom(k)
+            }
+            Err(_) => quality,
+        };
         let opts = BakeOptions {
             outputs: vec![Output::Specular],
             quality,
@@ -134,6 +160,9 @@ fn family_report() {
                 100.0 * c.p99
             );
             eprintln!("  (checked in {:.1} s)", t.elapsed().as_secs_f64());
+            if std::env::var("IBLBAKE_FAMILY_WORST").is_ok() {
+                print_worst(&m, &probe, cube, lvl, alpha);
+            }
         }
         let _: &Member = &m;
     }
@@ -334,5 +363,47 @@ fn tolerance_sets_the_plan_and_is_refused_out_of_range() {
             "{args:?}: {err}"
         );
         assert!(!dir.join("out").exists(), "{args:?} wrote output");
+    }
+}
+
+/// The ten texels of a mip's strata with the largest relative luminance error, with
+/// their directions and the suns', for `family_report` under `IBLBAKE_FAMILY_WORST`.
+fn print_worst(
+    m: &Member,
+    probe: &iblbake::texture::Equirect,
+    cube: &iblbake::texture::Cubemap,
+    lvl: usize,
+    alpha: f64,
+) {
+    use iblbake::math::direction::cube_texel_direction;
+    let reach = if lvl == 0 { 0.0 } else { 6.0 * alpha };
+    let (b, r, g) = checker::strata(m, cube.size, reach, checker::Counts::TEST, m.seed);
+    let all: Vec<_> = [b, r, g].concat();
+    let want = checker::checker_values(probe, lvl, cube.size, alpha, &all);
+    let lum = |c: [f64; 3]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+    let mut errs: Vec<(f64, usize)> = all
+        .iter()
+        .zip(&want)
+        .enumerate()
+        .map(|(k, (&(f, i, j), w))| {
+            let got = lum(cube.get(f, i, j).map(f64::from));
+            ((got - lum(*w)) / lum(*w), k)
+        })
+        .collect();
+    errs.sort_by(|a, b| b.0.abs().total_cmp(&a.0.abs()));
+    for d in &m.discs {
+        eprintln!(
+            "  disc {:?} radius {:.4} place {:?}",
+            d.dir, d.radius, d.place
+        );
+    }
+    for &(e, k) in errs.iter().take(10) {
+        let (f, i, j) = all[k];
+        let d = cube_texel_direction(f, i, j, cube.size);
+        eprintln!(
+            "  {:+.3}% at {f:?} ({i},{j}) dir {d:.4} want {:.4}",
+            100.0 * e,
+            lum(want[k])
+        );
     }
 }

@@ -228,7 +228,7 @@ fn level0_of_a_one_texel_sun_matches_the_exact_integral() {
 fn level0_of_a_bright_disc_is_exact_on_every_texel_near_it() {
     // A 50 000-nit disc of 0.5 deg diameter on a dim sky, 1024 x 512, into a 256 cube, at
     // 20 deg elevation, at 8 deg from the zenith (footprint polygons) and at 4.4 deg
-    // (sub-cells, the polar rule): the stratum is every texel within 4 texels of the
+    // (exact, the polar rule): the stratum is every texel within 4 texels of the
     // disc's centre (where all the error was).
     for y in [0.35, 0.99, 0.997] {
         bright_disc(DVec3::new(
@@ -312,7 +312,7 @@ fn level0_of_the_shipped_probes_is_exact_near_their_bright_texels() {
                 (2.0 * f64::from(i) + 1.0) / f64::from(n) - 1.0,
                 (2.0 * f64::from(j) + 1.0) / f64::from(n) - 1.0,
             );
-            // The meridian slices need the footprint away from a pole (sub-cells there).
+            // The meridian slices here need the footprint away from a pole.
             if (centre.y / centre.length()).abs() > 0.99 {
                 continue;
             }
@@ -335,6 +335,82 @@ fn level0_of_the_shipped_probes_is_exact_near_their_bright_texels() {
         );
         assert!(e <= 3e-3, "{name}: {e:e}");
     }
+}
+
+/// Level 0 of a small sun near a pole that the sparse set does not take (a larger sun
+/// elsewhere sets the mean): a 0.14 deg disc 0.9 deg from the south pole, on a 512 x 256
+/// probe, whose light lies in polar columns thinner than the sub-cells that once read
+/// them (one face-256 texel read pure sky: 10 % of the sun's energy gone, mip 1 4.7 %
+/// low; family seed 1798144627). Every texel within 1.7 deg of it, against the
+/// checker's meridian slices, each within the default's level-0 tolerance.
+#[test]
+fn level0_of_a_small_polar_sun_below_the_sparse_bar_is_exact() {
+    use iblbake::bench::checker::exact_level0_texel;
+    use iblbake::bench::family::{Disc, Member, Place};
+    use iblbake::math::direction::cube_texel_direction;
+    let (w, h, n) = (512u32, 256u32, 256u32);
+    let south = DVec3::new(0.012524, -0.999878, -0.009287).normalize();
+    let m = Member {
+        name: "polar-dim".into(),
+        seed: 0,
+        width: w,
+        height: h,
+        sky: [1.0; 3],
+        discs: vec![
+            Disc {
+                dir: south,
+                radius: 0.002364,
+                radiance: [761.6, 709.7, 675.8],
+                aureole: 0.0,
+                place: Place::South,
+            },
+            Disc {
+                dir: DVec3::new(0.0485, 0.9986, -0.0189).normalize(),
+                radius: 0.06713,
+                radiance: [42545.8, 42219.1, 28547.3],
+                aureole: 0.0,
+                place: Place::North,
+            },
+        ],
+        strip: None,
+    };
+    let probe = m.probe();
+    let mask = sparse_mask(&probe, n);
+    let got = level0_both(&probe, n).0;
+    let tolerance = iblbake::plan::fast::LEVEL0_SHARE * Preset::Default.tolerance();
+    let (mut worst, mut count, mut lit) = (0.0f64, 0, 0);
+    for face in CubeFace::ALL {
+        for j in 0..n {
+            for i in 0..n {
+                if cube_texel_direction(face, i, j, n).angle_between(south) > 0.03 {
+                    continue;
+                }
+                count += 1;
+                let want = exact_level0_texel(&probe, face, i, j, n);
+                lit += usize::from(want[0] > 10.0);
+                let g = got.get(face, i, j);
+                for c in 0..3 {
+                    worst = worst.max((f64::from(g[c]) - want[c]).abs() / want[c]);
+                }
+            }
+        }
+    }
+    let sparse_near = (0..w * h).filter(|&k| {
+        mask[k as usize] && equirect_texel_direction(k % w, k / w, w, h).angle_between(south) < 0.03
+    });
+    println!(
+        "small polar sun: {count} texels ({lit} lit), worst {worst:.2e} (tolerance {tolerance:e})"
+    );
+    assert_eq!(
+        sparse_near.count(),
+        0,
+        "the small sun is below the sparse bar"
+    );
+    assert!(lit > 0);
+    assert!(
+        worst <= tolerance,
+        "worst texel {worst:e} over {tolerance:e}"
+    );
 }
 
 /// Level 0 exact at the poles: a 1 deg disc of 10^4 x the sky at 0-10 deg from either

@@ -101,7 +101,11 @@ pub fn exact_level0_texel(probe: &Equirect, face: CubeFace, i: u32, j: u32, n: u
     for pair in breaks.windows(2) {
         let (a, b) = (pair[0], pair[1]);
         fine.push(a);
-        let mut stack = vec![(a, b, 0)];
+        // The ends nudged inside: at a texel's side that lies on a meridian (the side
+        // faces' vertical edges) the arc vanishes at both ends, and two empty ends
+        // compare equal however many rows the arc crosses in between (2.7 % off).
+        let nudge = 1e-9 * (b - a);
+        let mut stack = vec![(a + nudge, b - nudge, 0)];
         while let Some((x, y, depth)) = stack.pop() {
             if y - x < 1e-14 || rows_at(x) == rows_at(y) || depth > 60 {
                 if rows_at(x) != rows_at(y) {
@@ -290,7 +294,8 @@ pub fn exact_prefiltered(probe: &Equirect, alpha: f64, dirs: &[DVec3]) -> Vec<[f
 }
 
 /// The texels a mip of face `size` is checked at: every texel within `reach` (radians)
-/// of a bright feature's extent (at most `counts.bright`, every k-th beyond), `random`
+/// of a bright feature's extent (at most `counts.bright`, each feature's every k-th
+/// beyond its equal share), `random`
 /// texels of a seeded uniform draw, and the bench's grid; (bright, random, grid).
 #[allow(clippy::type_complexity, reason = "three plain lists")]
 #[must_use]
@@ -308,16 +313,22 @@ pub fn strata(
     let features = member.features();
     let texel = PI / 2.0 / f64::from(size);
     let reach = reach.max(2.0 * texel);
-    let all: Vec<(CubeFace, u32, u32)> = CubeFace::ALL
-        .iter()
-        .flat_map(|&f| (0..size).flat_map(move |j| (0..size).map(move |i| (f, i, j))))
-        .filter(|&(f, i, j)| {
-            let d = cube_texel_direction(f, i, j, size);
-            features.iter().any(|&(c, e)| angle(d, c) <= e + reach)
-        })
-        .collect();
-    let step = all.len().div_ceil(counts.bright.max(1)).max(1);
-    let bright = all.into_iter().step_by(step).collect();
+    // Each feature's texels are thinned on their own, to an equal share of the count:
+    // one list thinned as a whole let a large sun's texels take every other place of a
+    // small one's, and a wrong texel beside a 0.14 deg sun went unseen.
+    let share = counts.bright.div_ceil(features.len().max(1)).max(1);
+    let mut bright: Vec<(CubeFace, u32, u32)> = Vec::new();
+    for &(c, e) in &features {
+        let near: Vec<(CubeFace, u32, u32)> = CubeFace::ALL
+            .iter()
+            .flat_map(|&f| (0..size).flat_map(move |j| (0..size).map(move |i| (f, i, j))))
+            .filter(|&(f, i, j)| angle(cube_texel_direction(f, i, j, size), c) <= e + reach)
+            .collect();
+        let step = near.len().div_ceil(share).max(1);
+        bright.extend(near.into_iter().step_by(step));
+    }
+    bright.sort_unstable_by_key(|&(f, i, j)| (f.index(), j, i));
+    bright.dedup();
     let mut rng = SplitMix64::new(seed ^ 0xc0ffee);
     let draw = (0..counts.random)
         .map(|_| direction_to_cube_texel(uniform_dir(&mut rng), size))
@@ -370,6 +381,8 @@ pub struct MipCheck {
     pub grid: CubeError,
     /// 99th percentile of the per-texel relative luminance error over all three.
     pub p99: f64,
+    /// The largest per-texel relative luminance error over all three.
+    pub max: f64,
 }
 
 impl MipCheck {
@@ -444,12 +457,16 @@ pub fn check_mips<const N: usize>(
         .copied()
         .collect();
     let want: Vec<_> = [&vb, &vr, &vg].into_iter().flatten().copied().collect();
-    cubes.map(|cube| MipCheck {
-        level,
-        bright: (!bright.is_empty()).then(|| sampled_error(cube, &bright, &vb)),
-        random: sampled_error(cube, &random, &vr),
-        grid: sampled_error(cube, &grid, &vg),
-        p99: sampled_error(cube, &all, &want).p99_rel,
+    cubes.map(|cube| {
+        let pooled = sampled_error(cube, &all, &want);
+        MipCheck {
+            level,
+            bright: (!bright.is_empty()).then(|| sampled_error(cube, &bright, &vb)),
+            random: sampled_error(cube, &random, &vr),
+            grid: sampled_error(cube, &grid, &vg),
+            p99: pooled.p99_rel,
+            max: pooled.max_rel,
+        }
     })
 }
 
@@ -461,7 +478,7 @@ mod tests {
     /// Two exact level-0 integrals that share nothing but the conventions, the checker's
     /// meridian slices and `math::footprint`'s arcs, agree to rounding on a random probe,
     /// at the poles too (a pole at a corner for even faces, inside the centre texel of odd
-    /// ones).
+    /// ones), and at every texel of a face finer than the probe.
     #[test]
     fn level0_checker_agrees_with_the_exact_footprint() {
         let mut rng = SplitMix64::new(3);
@@ -480,14 +497,23 @@ mod tests {
         let rz: Vec<f64> = (0..=h)
             .map(|r| (PI * f64::from(r) / f64::from(h)).cos())
             .collect();
-        for n in [1u32, 2, 3, 8, 16] {
-            for face in CubeFace::ALL {
-                for (i, j) in [
+        // Face 64's texels are narrower than the probe's columns: on the side faces many
+        // lie in one column, between two meridian sides, with a row boundary through
+        // them (where the checker once missed the row change: 2.7 % off); every one.
+        let every = |n: u32| -> Vec<(u32, u32)> { (0..n * n).map(|k| (k % n, k / n)).collect() };
+        for n in [1u32, 2, 3, 8, 16, 64] {
+            let texels = if n == 64 {
+                every(n)
+            } else {
+                vec![
                     (0, 0),
                     (n / 2, n / 2),
                     (n.saturating_sub(1) / 2, n / 2),
                     (n - 1, 0),
-                ] {
+                ]
+            };
+            for face in CubeFace::ALL {
+                for &(i, j) in &texels {
                     let want = exact_level0_texel(&probe, face, i, j, n);
                     let tc = |k: u32| 2.0 * f64::from(k) / f64::from(n) - 1.0;
                     let c = [

@@ -303,6 +303,7 @@ pub fn errors(p: &BakeProducts, want: &ReferenceValues) -> Errors {
             rel_rmse: f64::NAN,
             p99_rel: f64::NAN,
             max_ratio: f64::NAN,
+            max_rel: f64::NAN,
         },
         |c| sampled_error(c, &sample_texels(c.size), &want.irradiance),
     );

@@ -254,21 +254,6 @@ fn span_of(sides: &[Side], h: u32) -> ([f64; 2], [i64; 2]) {
     ([lo, hi], [r0, r1])
 }
 
-/// The probe columns `[c0, c1]` (unwrapped: may run past the seam, columns are taken
-/// modulo `w`) and rows `[r0, r1]` of a `w` x `h` probe that [`exact_overlaps`] of the
-/// same footprint reaches.
-#[must_use]
-pub fn exact_span(corners: &[DVec3; 4], w: u32, h: u32) -> [i64; 4] {
-    let sides = sides(corners);
-    if sides.is_empty() {
-        return [0, -1, 0, -1];
-    }
-    let ([lo, hi], [r0, r1]) = span_of(&sides, h);
-    let dphi = 2.0 * PI / f64::from(w);
-    let col = |p: f64| ((p + PI) / dphi).floor() as i64;
-    [col(lo), col(hi), r0, r1]
-}
-
 /// Every overlap of the spherical quadrilateral with corners `corners` (unit, in order
 /// around it, either orientation: a cube texel's footprint) with the texels of a
 /// `w` x `h` equirect probe whose row boundaries have z = `row_z[r]` = cos(pi r / h):

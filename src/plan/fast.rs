@@ -24,8 +24,9 @@ pub struct AreaRule {
     /// texel's edges are great-circle arcs; in (phi, z) they are curves, followed by
     /// this many chords each, so the area error is O(edge^3 / segments^2).
     pub segments: u32,
-    /// Sub-cells per probe texel width, where the polygon is not used (within ~5.7 deg
-    /// of a pole, where phi degenerates): each sub-cell looks the probe up at its centre.
+    /// Sub-cells per probe texel width with `segments` 0, each looking the probe up at its
+    /// centre (an independent method for the tests; within ~5.7 deg of a pole, where the
+    /// polygon is not used, a texel is integrated exactly whatever the rule).
     pub density: u32,
     /// A texel is integrated exactly (`math::footprint`) where the cheap rule's error
     /// bound (its misplaced area times the contrast of the texels it covers) exceeds this
@@ -106,7 +107,7 @@ pub struct FastKnobs {
     pub min_near_ratio: f64,
     /// Level 0's area resample: chords per texel edge of the footprint polygon.
     pub segments: u32,
-    /// Level 0's area resample near the poles: sub-cells per probe texel width.
+    /// Level 0's area resample with `segments` 0: sub-cells per probe texel width.
     pub density: u32,
     /// A cluster of the sparse set is summed as one term where that errs by at most this
     /// fraction of its own contribution (`plan::sparse`; 0: every texel one by one).

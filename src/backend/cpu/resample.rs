@@ -7,7 +7,7 @@
 )]
 
 use crate::math::direction::{direction_to_equirect_texel, CubeFace, EquirectLocator};
-use crate::math::footprint::{chord_errors, exact_overlaps, exact_span};
+use crate::math::footprint::{chord_errors, exact_overlaps};
 use crate::math::polygon::grid_overlaps;
 use crate::math::solid_angle::face_area_integral;
 use crate::plan::fast::AreaRule;
@@ -130,9 +130,10 @@ fn bright_near(mask: &[bool], row_any: &[bool], w: u32, h: u32, span: [i64; 4]) 
 /// Each cube texel's footprint is a polygon in (phi, z = cos theta), where solid angle
 /// is area and the probe's texels are rectangles: clipped against them it gives every
 /// overlap's solid angle, exact up to the edges' chords; the sum is normalised by its
-/// own total, so a constant probe is reproduced exactly. Near the poles (and with
-/// `segments` 0) the texel is split into s x s sub-cells with exact solid angles, each
-/// looked up at its centre.
+/// own total, so a constant probe is reproduced exactly. Near the poles, where the
+/// polygon is not used, the texel is integrated exactly (`math::footprint`); with
+/// `segments` 0 (an independent method for the tests) it is split into s x s sub-cells
+/// with exact solid angles, each looked up at its centre.
 #[must_use]
 pub fn area_resample_masked(
     probe: &Equirect,
@@ -367,16 +368,17 @@ fn resample_texels_by(
             }
             return finish(sum);
         }
-        // Near a pole: exactly where the probe texels the footprint reaches (every column
-        // around a pole) hold a bright one.
-        if let Some(mask) = sparse {
-            let span = exact_span(&dirs, probe.width, probe.height);
-            if bright_near(mask, &row_any, probe.width, probe.height, span) {
-                exact(&mut sum);
-                return finish(sum);
-            }
+        // Near a pole, where phi degenerates and the probe's columns are thinner than any
+        // sub-cell grid resolves, exactly: sub-cells looked up at their centres can step
+        // over a bright texel altogether (a 0.14 deg sun 0.9 deg from the pole left a
+        // face-256 texel at its sky, 10 % of the sun's energy gone from level 0 and its
+        // mips 1-2 up to 4.7 % low), and what they read cannot bound what they missed.
+        // Sub-cells remain only as `segments` 0's independent method.
+        if rule.segments > 0 {
+            exact(&mut sum);
+            return finish(sum);
         }
-        // Sub-cells elsewhere near a pole: s x s per texel, each looked up at its centre.
+        // Sub-cells (`segments` 0): s x s per texel, each looked up at its centre.
         let sub_cells = |s: u32, sum: &mut Sums| {
             let table = s == base_s;
             let n_s = f64::from(size * s);
