@@ -141,7 +141,18 @@ impl ErrorTable {
     /// apart sums its aggregate: [`aggregate_error`] within `tolerance` where the cell is
     /// above the horizon of the whole tile, or [`peak_error`] within `PEAK_RATIO
     /// tolerance`, both bounded from the table.
-    pub(crate) fn takes_aggregate(&self, cell: Cell, near: f64, far: f64, tolerance: f64) -> bool {
+    ///
+    /// `peak_ratio` replaces [`PEAK_RATIO`] where it is smaller: the ratio of the
+    /// output's least value to the cell's contribution at the peak, so that a bright
+    /// cell at the horizon of a dim texel is held to that texel's value.
+    pub(crate) fn takes_aggregate(
+        &self,
+        cell: Cell,
+        near: f64,
+        far: f64,
+        tolerance: f64,
+        peak_ratio: f64,
+    ) -> bool {
         let top = FRAC_PI_2 - HORIZON_MARGIN;
         let at = |d: f64| ((d.clamp(0.0, top) * self.scale) as usize).min(Self::CELLS - 1);
         let (jn, jf) = (at(near), at(far));
@@ -158,7 +169,7 @@ impl ErrorTable {
             0.0
         };
         let peak = |j: usize| cell.shift * self.first_peak[j] + q * self.second_peak[j];
-        peak(jn).max(peak(jf)) + kink <= PEAK_RATIO * tolerance
+        peak(jn).max(peak(jf)) + kink <= PEAK_RATIO.min(peak_ratio) * tolerance
     }
 }
 

@@ -20,7 +20,9 @@
 //! K'(0) (rho - |mu|)^2 / (4 rho). Both terms are signed (delta_i is known as a
 //! vector), so the estimate keeps the cancellations that make a cut accurate. It is
 //! taken at the tile's centre and corners, with P there from the first sums and the
-//! pyramid's own mean (without the sparse set, which is summed exactly) from the cut.
+//! pyramid's own mean (without the sparse set, which is summed exactly) from the cut;
+//! a term far brighter than the pyramid's mean, whose kink's line can pass between the
+//! points, is also held at its kink's worst over the tile ([`BAND`]).
 
 #![allow(
     clippy::needless_range_loop,
@@ -77,14 +79,34 @@ impl Kernel {
 /// A term of a tile's cut: pyramid level and index in it.
 type Term = (usize, u32);
 
-/// The tile's five points: centre and corner texels, their first-sum values and the
-/// pyramid's own mean there.
+/// The tile's five points (centre and corner texels) and its band: per point its
+/// first-sum values and the pyramid's own mean there; the band (slot [`BAND`]) holds
+/// what the points can miss.
 struct Points {
     dirs: [DVec3; 5],
     own: [[f64; 3]; 5],
-    /// The tolerance times the first-sum value times D, per point and channel.
-    allowed: [[f64; 3]; 5],
+    /// The tolerance times the first-sum value times D, per point and channel; at
+    /// [`BAND`] the least over the points.
+    allowed: [[f64; 3]; SLOTS],
+    /// The tile's angular radius about its centre (radians).
+    reach: f64,
 }
+
+/// The estimate's slots: the five points, then the band.
+const SLOTS: usize = 6;
+
+/// The band's slot: a term much brighter than the pyramid's mean errs by its kink along
+/// the great circle where R's horizon crosses it, a line that can pass between the five
+/// points (a sun's rim in a level-16 texel at R.l ~ 0: 0.84 % at a texel of mip 3 whose
+/// tile's points saw nothing; blender_studio's mip 1 at 128, 0.53 %). Such a term, where
+/// the line meets the tile and no point lies within half its radius of it, is held at
+/// its kink's worst, K'(0) rho / 4, with no cancellation; dimmer terms' kinks form rings
+/// that every point sees.
+const BAND: usize = 5;
+
+/// A term is held in the band where its luminance exceeds the pyramid's mean over the
+/// sphere by this factor.
+const BAND_RATIO: f64 = 4.0;
 
 /// Holds every tile of `runs` (a cut of `pyramid` for a cube of face `size`, GGX `alpha`,
 /// 1 for the clamped cosine) to the estimate above against the first sums `values`, at
@@ -118,8 +140,14 @@ pub fn certify(
         )
     };
     let lum = |v: [f64; 3]| (0..3).map(|c| LUMINANCE[c] * v[c]).sum::<f64>();
+    // The pyramid's mean luminance, over its top level.
+    let top = sizes.first().map_or(0, |&n| 6 * (n * n) as usize);
+    let mean = (0..top)
+        .map(|g| lum(std::array::from_fn(|c| f64::from(all.weighted[c][g]))))
+        .sum::<f64>()
+        / (4.0 * std::f64::consts::PI);
     // A term's estimated error at the five points (per channel, unnormalised: over D).
-    let contribution = |term: Term, pts: &Points| -> [[f64; 3]; 5] {
+    let contribution = |term: Term, pts: &Points| -> [[f64; 3]; SLOTS] {
         let g = term_at(term);
         let rho = std::f64::consts::SQRT_2 / f64::from(sizes[term.0]);
         let s2 = rho * rho / 3.0;
@@ -127,7 +155,16 @@ pub fn certify(
         let l_i: [f64; 3] = std::array::from_fn(|c| f64::from(all.weighted[c][g]) / w);
         let delta = DVec3::from_array(shift[g].map(f64::from));
         let d = dir(g);
-        let mut out = [[0.0f64; 3]; 5];
+        let mut out = [[0.0f64; 3]; SLOTS];
+        if pts.dirs[0].dot(d).abs() < rho + pts.reach
+            && lum(l_i) > BAND_RATIO * mean
+            && pts.dirs.iter().all(|r| r.dot(d).abs() >= 0.5 * rho)
+        {
+            let kink = kernel.kink() * rho / 4.0;
+            for c in 0..3 {
+                out[BAND][c] = w * (l_i[c] - pts.own[0][c]).max(0.0) * kink;
+            }
+        }
         for (p, r) in pts.dirs.iter().enumerate() {
             let mu = r.dot(d);
             if mu < -rho {
@@ -148,9 +185,9 @@ pub fn certify(
     };
     // The largest share of the allowed error (tolerance x value x D) over points and
     // channels.
-    let share = |v: &[[f64; 3]; 5], pts: &Points| -> f64 {
+    let share = |v: &[[f64; 3]; SLOTS], pts: &Points| -> f64 {
         let mut worst = 0.0f64;
-        for p in 0..5 {
+        for p in 0..SLOTS {
             for c in 0..3 {
                 let allowed = pts.allowed[p][c];
                 if allowed > 0.0 {
@@ -194,10 +231,17 @@ pub fn certify(
                     }
                 }
             }
+            // The tile's reach: its corner texels' centres, and half a texel's diagonal.
+            let reach = dirs[1..]
+                .iter()
+                .map(|d| d.angle_between(dirs[0]))
+                .fold(0.0, f64::max)
+                + std::f64::consts::FRAC_PI_4 * std::f64::consts::SQRT_2 / f64::from(size);
             let mut pts = Points {
                 dirs,
                 own: [[0.0; 3]; 5],
-                allowed: [[0.0; 3]; 5],
+                allowed: [[0.0; 3]; SLOTS],
+                reach,
             };
             let mut lit = false;
             for p in 0..5 {
@@ -217,21 +261,26 @@ pub fn certify(
             if !lit {
                 return (own_runs.to_vec(), false);
             }
+            pts.allowed[BAND] = std::array::from_fn(|c| {
+                (0..5)
+                    .map(|p| pts.allowed[p][c])
+                    .fold(f64::INFINITY, f64::min)
+            });
             let mut changed = false;
             // Each term's contribution, kept with it so that a refinement only evaluates
             // the new terms; the sums over the cut updated as terms are replaced.
-            let mut per: Vec<[[f64; 3]; 5]> =
+            let mut per: Vec<[[f64; 3]; SLOTS]> =
                 terms.iter().map(|&t| contribution(t, &pts)).collect();
             let refinable_share =
-                |t: Term, v: &[[f64; 3]; 5]| if t.0 > 0 { share(v, &pts) } else { 0.0 };
+                |t: Term, v: &[[f64; 3]; SLOTS]| if t.0 > 0 { share(v, &pts) } else { 0.0 };
             let mut shares: Vec<f64> = terms
                 .iter()
                 .zip(&per)
                 .map(|(&t, v)| refinable_share(t, v))
                 .collect();
-            let mut sums = [[0.0f64; 3]; 5];
+            let mut sums = [[0.0f64; 3]; SLOTS];
             for v in &per {
-                for p in 0..5 {
+                for p in 0..SLOTS {
                     for c in 0..3 {
                         sums[p][c] += v[p][c];
                     }
@@ -252,14 +301,14 @@ pub fn certify(
                 let mut next_shares = Vec::with_capacity(terms.len() + 12);
                 for (k, &(l, i)) in terms.iter().enumerate() {
                     if shares[k] >= top / 8.0 {
-                        for p in 0..5 {
+                        for p in 0..SLOTS {
                             for c in 0..3 {
                                 sums[p][c] -= per[k][p][c];
                             }
                         }
                         for child in (0..4).map(|c| (l - 1, 4 * i + c)) {
                             let v = contribution(child, &pts);
-                            for p in 0..5 {
+                            for p in 0..SLOTS {
                                 for c in 0..3 {
                                     sums[p][c] += v[p][c];
                                 }

@@ -369,12 +369,13 @@ pub struct KernelCut {
 
 impl KernelCut {
     /// A specular mip >= 1 at its face size `level.size`, over a pyramid of face sizes
-    /// `sizes`.
+    /// `sizes` whose least luminance is `floor` (`SourcePyramid::floor_luminance`).
     #[must_use]
     pub fn specular(
         level: &SpecularLevel,
         fast: &FastLevel,
         sizes: &[u32],
+        floor: f64,
         tree: &SparseTree,
     ) -> Self {
         let a2 = (level.alpha * level.alpha) as f32;
@@ -384,20 +385,26 @@ impl KernelCut {
             c: 0.5 * (1.0 - a2),
             sparse_norm: (1.0 / crate::math::brdf::ggx_kernel_integral(f64::from(a2))) as f32,
             pyramid: fast.tile_runs(level.size, sizes),
-            sparse: tree.tile_runs(level.size, level.alpha, fast.aggregate),
+            sparse: tree.tile_runs(level.size, level.alpha, fast.aggregate, floor),
         }
     }
 
     /// The irradiance cube of face `size` ([`FastPlan::irradiance_level`]).
     #[must_use]
-    pub fn irradiance(size: u32, plan: &FastPlan, sizes: &[u32], tree: &SparseTree) -> Self {
+    pub fn irradiance(
+        size: u32,
+        plan: &FastPlan,
+        sizes: &[u32],
+        floor: f64,
+        tree: &SparseTree,
+    ) -> Self {
         KernelCut {
             size,
             a2: 1.0,
             c: 0.0,
             sparse_norm: (1.0 / std::f64::consts::PI) as f32,
             pyramid: plan.irradiance_level().tile_runs(size, sizes),
-            sparse: tree.tile_runs(size, 1.0, plan.aggregate),
+            sparse: tree.tile_runs(size, 1.0, plan.aggregate, floor),
         }
     }
 }

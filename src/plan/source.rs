@@ -193,6 +193,27 @@ impl SourcePyramid {
     pub fn sizes(&self) -> &[u32] {
         &self.sizes
     }
+
+    /// The least luminance of a texel of the coarsest level (face 8, ~11 deg): the
+    /// value a prefiltered texel is taken to have at least, against which the sparse
+    /// clusters at its horizon are held (`plan::sparse::SparseTree::tile_runs`). The
+    /// sparse set is not in it, so it only errs low (stricter).
+    #[must_use]
+    pub fn floor_luminance(&self) -> f64 {
+        let offsets = crate::plan::tiles::level_offsets(&self.sizes);
+        let Some(last) = self.sizes.len().checked_sub(1) else {
+            return 0.0;
+        };
+        (offsets[last] as usize..offsets[last + 1] as usize)
+            .map(|g| {
+                (0..3)
+                    .map(|c| LUMINANCE[c] * f64::from(self.all.weighted[c][g]))
+                    .sum::<f64>()
+                    / f64::from(self.all.omega[g])
+            })
+            .fold(f64::INFINITY, f64::min)
+            .max(0.0)
+    }
 }
 
 /// [`SourcePyramid::centroid_offsets`]: the top level's texels' luminance x solid angle

@@ -183,12 +183,25 @@ impl SparseTree {
     /// Every output tile's runs of [`SparseTree::set`] for a cube of face `size` and a
     /// GGX lobe of `alpha` (1: the irradiance's clamped cosine, as broad): per tile, the
     /// quadtree cut of [`aggregate_error`] and [`peak_error`] at `tolerance` (see the
-    /// module; 0: every texel one by one).
+    /// module; 0: every texel one by one). `floor` is the least luminance an output
+    /// texel is taken to have (`SourcePyramid::floor_luminance`): near the horizon a
+    /// cell is held to `tolerance` of it, where that is stricter than [`PEAK_RATIO`] of
+    /// its own peak (a bright strip at the horizon of sky texels: 1.8 % off).
     #[must_use]
-    pub fn tile_runs(&self, size: u32, alpha: f64, tolerance: f64) -> TileRuns {
+    pub fn tile_runs(&self, size: u32, alpha: f64, tolerance: f64, floor: f64) -> TileRuns {
         let per_side = tiles_per_side(size);
         let agg = self.texel_count as u32;
         let table = ErrorTable::new(alpha);
+        // A cell's contribution at the lobe's peak, in output units per unit of its
+        // luminance x solid angle: the kernel's peak 1 / a2^2 over its integral (the
+        // sparse set is added to the numerator normalised by it).
+        let a2 = (alpha * alpha).min(1.0);
+        let peak_gain = 1.0 / (a2 * a2 * crate::math::brdf::ggx_kernel_integral(a2));
+        let lum = |g: usize| -> f64 {
+            (0..3)
+                .map(|c| LUMINANCE[c] * f64::from(self.set.weighted[c][g]))
+                .sum()
+        };
         let per_tile: Vec<Vec<[u32; 2]>> = (0..6 * per_side * per_side)
             .into_par_iter()
             .map(|k| {
@@ -215,8 +228,14 @@ impl SparseTree {
                         shift: nd.shift,
                         radius: nd.radius,
                     };
+                    let peak = lum((agg + i) as usize) * peak_gain;
+                    let ratio = if peak > 0.0 {
+                        floor / peak
+                    } else {
+                        f64::INFINITY
+                    };
                     let smooth =
-                        tolerance > 0.0 && table.takes_aggregate(cell, near, far, tolerance);
+                        tolerance > 0.0 && table.takes_aggregate(cell, near, far, tolerance, ratio);
                     let [c0, c1] = nd.children;
                     if smooth {
                         push(agg + i, agg + i + 1);

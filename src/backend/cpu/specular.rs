@@ -317,7 +317,13 @@ pub fn prefilter_level(
     level: &SpecularLevel,
     fast: &FastLevel,
 ) -> Cubemap {
-    let cut = KernelCut::specular(level, fast, pyramid.sizes(), sparse);
+    let cut = KernelCut::specular(
+        level,
+        fast,
+        pyramid.sizes(),
+        pyramid.floor_luminance(),
+        sparse,
+    );
     sum_cut(pyramid, sparse, &cut)
 }
 
@@ -331,7 +337,13 @@ pub fn irradiance(
     size: u32,
     plan: &FastPlan,
 ) -> Cubemap {
-    let cut = KernelCut::irradiance(size, plan, pyramid.sizes(), sparse);
+    let cut = KernelCut::irradiance(
+        size,
+        plan,
+        pyramid.sizes(),
+        pyramid.floor_luminance(),
+        sparse,
+    );
     sum_cut(pyramid, sparse, &cut)
 }
 

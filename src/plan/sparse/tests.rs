@@ -113,7 +113,7 @@ fn tile_runs_sum_every_texel_once_within_the_tolerance() {
     });
     let mut aggregated = 0usize;
     for (alpha, size, tolerance) in [(0.0625, 64, 1e-3), (0.25, 32, 4e-3), (1.0, 16, 1e-3)] {
-        let runs = tree.tile_runs(size, alpha, tolerance);
+        let runs = tree.tile_runs(size, alpha, tolerance, f64::INFINITY);
         let kernel = |r: DVec3, l: DVec3| {
             let a2 = alpha * alpha;
             let mu = r.dot(l);
@@ -203,6 +203,7 @@ fn the_table_is_as_strict_as_the_bounds() {
                 near,
                 far,
                 tolerance,
+                f64::INFINITY,
             ) {
                 continue;
             }
