@@ -22,7 +22,7 @@
 //! taken at the tile's centre and corners, with P there from the first sums and the
 //! pyramid's own mean (without the sparse set, which is summed exactly) from the cut;
 //! a term far brighter than the pyramid's mean, whose kink's line can pass between the
-//! points, is also held at its kink's worst over the tile ([`BAND`]).
+//! points, is also held at its kink's worst over the tile (`BAND`).
 
 #![allow(
     clippy::needless_range_loop,
