@@ -256,13 +256,7 @@ impl Backend {
         level: &SpecularLevel,
         fast: &FastLevel,
     ) -> Result<Cubemap> {
-        let cut = KernelCut::specular(
-            level,
-            fast,
-            src.pyramid.sizes(),
-            src.pyramid.floor_luminance(),
-            src.sparse,
-        );
+        let cut = KernelCut::specular(level, fast, src.pyramid, src.sparse);
         self.sum_certified(src, cut, level.alpha, fast.tolerance)
     }
 
@@ -386,13 +380,7 @@ impl Backend {
     /// # Errors
     /// [`Error::Gpu`] if the device fails or a limit is exceeded.
     pub fn irradiance(&self, src: &Sources<'_>, size: u32, plan: &FastPlan) -> Result<Cubemap> {
-        let cut = KernelCut::irradiance(
-            size,
-            plan,
-            src.pyramid.sizes(),
-            src.pyramid.floor_luminance(),
-            src.sparse,
-        );
+        let cut = KernelCut::irradiance(size, plan, src.pyramid, src.sparse);
         self.sum_certified(src, cut, 1.0, plan.tolerance)
     }
 

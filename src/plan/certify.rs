@@ -140,12 +140,7 @@ pub fn certify(
         )
     };
     let lum = |v: [f64; 3]| (0..3).map(|c| LUMINANCE[c] * v[c]).sum::<f64>();
-    // The pyramid's mean luminance, over its top level.
-    let top = sizes.first().map_or(0, |&n| 6 * (n * n) as usize);
-    let mean = (0..top)
-        .map(|g| lum(std::array::from_fn(|c| f64::from(all.weighted[c][g]))))
-        .sum::<f64>()
-        / (4.0 * std::f64::consts::PI);
+    let mean = pyramid.mean_luminance();
     // A term's estimated error at the five points (per channel, unnormalised: over D).
     let contribution = |term: Term, pts: &Points| -> [[f64; 3]; SLOTS] {
         let g = term_at(term);

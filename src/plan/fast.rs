@@ -10,6 +10,7 @@
 //! The brightest probe texels (a sun) are taken out of the source and summed exactly at
 //! the probe's own resolution, so no firefly or lost energy comes from them.
 
+use crate::plan::source::SourcePyramid;
 use crate::plan::sparse::SparseTree;
 use crate::plan::specular::{SpecularLevel, SpecularPlan};
 // The tile machinery, shared with `plan::sparse` and `plan::charlie`.
@@ -368,16 +369,16 @@ pub struct KernelCut {
 }
 
 impl KernelCut {
-    /// A specular mip >= 1 at its face size `level.size`, over a pyramid of face sizes
-    /// `sizes` whose least luminance is `floor` (`SourcePyramid::floor_luminance`).
+    /// A specular mip >= 1 at its face size `level.size`, over `pyramid` (its face sizes
+    /// and its floor, [`SourcePyramid::floor_luminance`]).
     #[must_use]
     pub fn specular(
         level: &SpecularLevel,
         fast: &FastLevel,
-        sizes: &[u32],
-        floor: f64,
+        pyramid: &SourcePyramid,
         tree: &SparseTree,
     ) -> Self {
+        let (sizes, floor) = (pyramid.sizes(), pyramid.floor_luminance());
         let a2 = (level.alpha * level.alpha) as f32;
         KernelCut {
             size: level.size,
@@ -394,10 +395,10 @@ impl KernelCut {
     pub fn irradiance(
         size: u32,
         plan: &FastPlan,
-        sizes: &[u32],
-        floor: f64,
+        pyramid: &SourcePyramid,
         tree: &SparseTree,
     ) -> Self {
+        let (sizes, floor) = (pyramid.sizes(), pyramid.floor_luminance());
         KernelCut {
             size,
             a2: 1.0,

@@ -127,6 +127,7 @@ pub struct SourcePyramid {
     all: SourceSet,
     sizes: Vec<u32>,
     offset: Vec<[f32; 3]>,
+    mean: f64,
 }
 
 impl SourcePyramid {
@@ -155,7 +156,22 @@ impl SourcePyramid {
             merged = Some(merge_2x2(cube));
         }
         let offset = centroid_offsets(&all, &sizes);
-        SourcePyramid { all, sizes, offset }
+        // The mean luminance over the top level (each texel's luminance x solid angle).
+        let top = sizes.first().map_or(0, |&n| 6 * (n * n) as usize);
+        let mean = (0..top)
+            .map(|g| {
+                (0..3)
+                    .map(|c| LUMINANCE[c] * f64::from(all.weighted[c][g]))
+                    .sum::<f64>()
+            })
+            .sum::<f64>()
+            / (4.0 * std::f64::consts::PI);
+        SourcePyramid {
+            all,
+            sizes,
+            offset,
+            mean,
+        }
     }
 
     /// Per texel (in [`SourcePyramid::all`]'s order), its luminance-weighted centroid minus
@@ -192,6 +208,13 @@ impl SourcePyramid {
     #[must_use]
     pub fn sizes(&self) -> &[u32] {
         &self.sizes
+    }
+
+    /// The pyramid's solid-angle-weighted mean luminance, over its top level (the sparse
+    /// set not in it), computed once: what `plan::certify` calls a bright term against.
+    #[must_use]
+    pub fn mean_luminance(&self) -> f64 {
+        self.mean
     }
 
     /// The least luminance of a texel of the coarsest level (face 8, ~11 deg): the

@@ -317,13 +317,7 @@ pub fn prefilter_level(
     level: &SpecularLevel,
     fast: &FastLevel,
 ) -> Cubemap {
-    let cut = KernelCut::specular(
-        level,
-        fast,
-        pyramid.sizes(),
-        pyramid.floor_luminance(),
-        sparse,
-    );
+    let cut = KernelCut::specular(level, fast, pyramid, sparse);
     sum_cut(pyramid, sparse, &cut)
 }
 
@@ -337,13 +331,7 @@ pub fn irradiance(
     size: u32,
     plan: &FastPlan,
 ) -> Cubemap {
-    let cut = KernelCut::irradiance(
-        size,
-        plan,
-        pyramid.sizes(),
-        pyramid.floor_luminance(),
-        sparse,
-    );
+    let cut = KernelCut::irradiance(size, plan, pyramid, sparse);
     sum_cut(pyramid, sparse, &cut)
 }
 
