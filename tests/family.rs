@@ -397,6 +397,12 @@ fn print_worst(
             d.dir, d.radius, d.place
         );
     }
+    if let Some(s) = &m.strip {
+        eprintln!(
+            "  strip phi {:.4?} theta {:.4?} radiance {:.3?}",
+            s.phi, s.theta, s.radiance
+        );
+    }
     for &(e, k) in errs.iter().take(10) {
         let (f, i, j) = all[k];
         let d = cube_texel_direction(f, i, j, cube.size);

@@ -6,23 +6,29 @@
 //!
 //! A term is a pyramid texel i (mean radiance L_i over solid angle W_i, centre c_i) summed
 //! with the kernel at c_i. Its error in P = N / D (N, D: the sums of the numerator and of
-//! the weights) is, to second order,
+//! the weights) is
 //!
-//!   dP_i = W_i [(L_i - P) e_i + L_i K'(mu) (R - mu c_i) . delta_i] / D,
+//!   dP_i = W_i [L_i a_i - P b_i] / D,
 //!
-//! with e_i the kernel's mean over the texel minus its value at the centre, the same for
-//! N and D (which is why a uniform neighbourhood cancels: sum W_i K_i (L_i - P) = 0), and
-//! delta_i the offset of the texel's luminance centroid from its geometric one
-//! (`SourcePyramid::centroid_offsets`, from the top level's texels). For a texel of mean
-//! squared radius s^2 = rho^2 / 3 (rho its half-diagonal) e_i = s^2 / 4 Lap K, the
-//! spherical Laplacian of K(mu) being (1 - mu^2) K'' - 2 mu K' in mu = R.l; across the
-//! horizon, where K = max(., 0) has a kink of slope K'(0), the texel's convex mean adds
-//! K'(0) (rho - |mu|)^2 / (4 rho). Both terms are signed (delta_i is known as a
-//! vector), so the estimate keeps the cancellations that make a cut accurate. It is
-//! taken at the tile's centre and corners, with P there from the first sums and the
-//! pyramid's own mean (without the sparse set, which is summed exactly) from the cut;
-//! a term far brighter than the pyramid's mean, whose kink's line can pass between the
-//! points, is also held at its kink's worst over the tile (`BAND`).
+//! with a_i the kernel's mean over the texel's light minus its value at c_i, and b_i the
+//! same over its area (which is why a uniform neighbourhood cancels: a_i = b_i and
+//! sum W_i K_i (L_i - P) = 0). The kernel is a function of mu = R.l alone, so under
+//! either weight it is K(mu + x) with x = R.(l - c_i), and its mean is, to second order
+//! about x's mean, K(mu + E x) + K''(mu + E x) Var x / 2, from the texel's moments
+//! (`SourcePyramid::light_moments`, from the top level's texels). Expanding about the
+//! mean, not about c_i, keeps a light that lies along one side of a coarse texel exact
+//! to first order: a strip across an 11 deg texel 40 deg from a narrow lobe's centre
+//! errs by 13 % of the term, which a Taylor series about c_i put at 1 % (family member
+//! 8000027, mip 1 off by 1.7 %). A top-level texel is taken as uniform, a_i = b_i =
+//! s^2 / 4 Lap K for mean squared radius s^2 = rho^2 / 3 (rho its half-diagonal), the
+//! spherical Laplacian of K(mu) being (1 - mu^2) K'' - 2 mu K'. Across the horizon, where
+//! K = max(., 0) has a kink of slope K'(0), the texel's convex mean adds
+//! K'(0) (rho - |mu|)^2 / (4 rho) to both. The terms are signed, so the estimate keeps the
+//! cancellations that make a cut accurate. It is taken at the tile's centre and corners,
+//! with P there from the first sums and the pyramid's own mean (without the sparse set,
+//! which is summed exactly) from the cut; a term far brighter than the pyramid's mean,
+//! whose kink's line can pass between the points, is also held at its kink's worst over
+//! the tile (`BAND`).
 
 #![allow(
     clippy::needless_range_loop,
@@ -55,25 +61,34 @@ struct Kernel {
 }
 
 impl Kernel {
-    /// (K, K', Lap K) at mu on the unit sphere (K and its derivatives in mu:
-    /// K' = 1 / t^2 + 2 c mu / t^3, K'' = 4 c / t^3 + 6 c^2 mu / t^4).
-    fn at(self, mu: f64) -> (f64, f64, f64) {
-        let m = mu.max(0.0);
-        let t = self.a2 + self.c * (1.0 - m);
-        let (t2, t3) = (t * t, t * t * t);
-        let k1 = 1.0 / t2 + 2.0 * self.c * m / t3;
-        let k2 = 4.0 * self.c / t3 + 6.0 * self.c * self.c * m / (t2 * t2);
-        let sin2 = (1.0 - mu * mu).max(0.0);
+    /// (K, K', K'', Lap K) at mu on the unit sphere (K and its derivatives in mu:
+    /// K' = 1 / t^2 + 2 c mu / t^3, K'' = 4 c / t^3 + 6 c^2 mu / t^4), all 0 for mu <= 0.
+    fn at(self, mu: f64) -> (f64, f64, f64, f64) {
         if mu <= 0.0 {
-            return (0.0, 0.0, 0.0);
+            return (0.0, 0.0, 0.0, 0.0);
         }
-        (m / t2, k1, sin2 * k2 - 2.0 * mu * k1)
+        let inv = 1.0 / (self.a2 + self.c * (1.0 - mu));
+        let (i2, i3) = (inv * inv, inv * inv * inv);
+        let k1 = i2 + 2.0 * self.c * mu * i3;
+        let k2 = (4.0 * self.c + 6.0 * self.c * self.c * mu * inv) * i3;
+        (mu * i2, k1, k2, (1.0 - mu * mu) * k2 - 2.0 * mu * k1)
     }
 
     /// K'(0): the slope of the kink at the horizon.
     fn kink(self) -> f64 {
         1.0 / (self.a2 + self.c).powi(2)
     }
+}
+
+/// x = R.(d - c)'s mean and mean square under one weight of a texel's
+/// `LightMoments` (its first moment, then its second: xx, yy, zz, xy, xz, yz).
+fn moments_along(m: &[f64; 9], r: DVec3) -> (f64, f64) {
+    let x = r.x * m[0] + r.y * m[1] + r.z * m[2];
+    let x2 = r.x * r.x * m[3]
+        + r.y * r.y * m[4]
+        + r.z * r.z * m[5]
+        + 2.0 * (r.x * r.y * m[6] + r.x * r.z * m[7] + r.y * r.z * m[8]);
+    (x, x2)
 }
 
 /// A term of a tile's cut: pyramid level and index in it.
@@ -108,6 +123,91 @@ const BAND: usize = 5;
 /// sphere by this factor.
 const BAND_RATIO: f64 = 4.0;
 
+/// One term's error estimate (module doc): its texel's data, read once for the points.
+struct TermError {
+    /// Solid angle W_i (sr).
+    w: f64,
+    /// Mean radiance L_i, per channel.
+    l_i: [f64; 3],
+    /// Its direction c_i.
+    d: DVec3,
+    /// Half-diagonal (radians, at the face's centre).
+    rho: f64,
+    /// Its light's and its area's moments (f64), below the top level; a top-level
+    /// texel, uniform and not refinable, is taken as isotropic (its mean squared radius
+    /// that of a square of its solid angle, W_i / 6), which spares the certificate its
+    /// moments per point.
+    moments: Option<[[f64; 9]; 2]>,
+}
+
+impl TermError {
+    /// Term `(l, i)`, at `g` in `pyramid.all()` (`offsets`: `level_offsets` of its sizes).
+    fn new(pyramid: &SourcePyramid, offsets: &[u32], (l, i): Term) -> Self {
+        let sizes = pyramid.sizes();
+        let g = (offsets[l] + i) as usize;
+        let all = pyramid.all();
+        let w = f64::from(all.omega[g]);
+        TermError {
+            w,
+            l_i: std::array::from_fn(|c| f64::from(all.weighted[c][g]) / w),
+            d: DVec3::new(
+                f64::from(all.dir[0][g]),
+                f64::from(all.dir[1][g]),
+                f64::from(all.dir[2][g]),
+            ),
+            rho: std::f64::consts::SQRT_2 / f64::from(sizes[l]),
+            moments: (l > 0).then(|| {
+                let m = pyramid.light_moments(g);
+                [m.light.map(f64::from), m.area.map(f64::from)]
+            }),
+        }
+    }
+
+    /// W_i (L_i a_i - P b_i) at R, per channel, for the pyramid's own mean `own` = P
+    /// there (0 where the texel is wholly below R's horizon).
+    fn at(&self, kernel: Kernel, r: DVec3, own: [f64; 3]) -> [f64; 3] {
+        let rho = self.rho;
+        let mu = r.dot(self.d);
+        if mu < -rho {
+            return [0.0; 3];
+        }
+        // K(R.l) = K(mu + x), x = R.(l - c_i): the kernel's mean under each weight to
+        // second order about x's mean (exact for a point: a light along one side of a
+        // coarse texel is far from its centre). Where x's mean is small against the
+        // kernel's scale (K'' x / K' < 1/20: the rational K's higher derivatives grow by
+        // the same ratio per order) the series about c_i is the same to a few percent of
+        // the term's error, and cheaper.
+        let (k0, k1, k2, _) = kernel.at(mu);
+        let mean_of = |m: &[f64; 9]| {
+            let (x, x2) = moments_along(m, r);
+            if (k2 * x).abs() < 0.05 * k1 {
+                k1 * x + 0.5 * k2 * x2
+            } else {
+                let (k, _, k2m, _) = kernel.at(mu + x);
+                k + 0.5 * k2m * (x2 - x * x).max(0.0) - k0
+            }
+        };
+        let (lit, area) = match &self.moments {
+            Some([light, area]) => (mean_of(light), mean_of(area)),
+            None => {
+                // A uniform texel of mean squared radius s^2 errs by s^2 / 4 Lap K.
+                let lap = (1.0 - mu * mu) * k2 - 2.0 * mu * k1;
+                let e = 0.25 * (self.w / 6.0) * lap;
+                (e, e)
+            }
+        };
+        let kink = if mu.abs() < rho {
+            kernel.kink() * (rho - mu.abs()).powi(2) / (4.0 * rho)
+        } else {
+            0.0
+        };
+        std::array::from_fn(|c| {
+            let (l, own) = (self.l_i[c], own[c]);
+            self.w * (l * lit - own * area + (l - own) * kink)
+        })
+    }
+}
+
 /// Holds every tile of `runs` (a cut of `pyramid` for a cube of face `size`, GGX `alpha`,
 /// 1 for the clamped cosine) to the estimate above against the first sums `values`, at
 /// `tolerance` (a fraction of each texel's value).
@@ -128,7 +228,6 @@ pub fn certify(
     let sizes = pyramid.sizes();
     let offsets = level_offsets(sizes);
     let all = pyramid.all();
-    let shift = pyramid.centroid_offsets();
     let per_side = tiles_per_side(size);
     let t = TILE.min(size);
     let term_at = |(l, i): Term| (offsets[l] + i) as usize;
@@ -143,38 +242,19 @@ pub fn certify(
     let mean = pyramid.mean_luminance();
     // A term's estimated error at the five points (per channel, unnormalised: over D).
     let contribution = |term: Term, pts: &Points| -> [[f64; 3]; SLOTS] {
-        let g = term_at(term);
-        let rho = std::f64::consts::SQRT_2 / f64::from(sizes[term.0]);
-        let s2 = rho * rho / 3.0;
-        let w = f64::from(all.omega[g]);
-        let l_i: [f64; 3] = std::array::from_fn(|c| f64::from(all.weighted[c][g]) / w);
-        let delta = DVec3::from_array(shift[g].map(f64::from));
-        let d = dir(g);
+        let t = TermError::new(pyramid, &offsets, term);
         let mut out = [[0.0f64; 3]; SLOTS];
-        if pts.dirs[0].dot(d).abs() < rho + pts.reach
-            && lum(l_i) > BAND_RATIO * mean
-            && pts.dirs.iter().all(|r| r.dot(d).abs() >= 0.5 * rho)
+        if pts.dirs[0].dot(t.d).abs() < t.rho + pts.reach
+            && lum(t.l_i) > BAND_RATIO * mean
+            && pts.dirs.iter().all(|r| r.dot(t.d).abs() >= 0.5 * t.rho)
         {
-            let kink = kernel.kink() * rho / 4.0;
+            let kink = kernel.kink() * t.rho / 4.0;
             for c in 0..3 {
-                out[BAND][c] = w * (l_i[c] - pts.own[0][c]).max(0.0) * kink;
+                out[BAND][c] = t.w * (t.l_i[c] - pts.own[0][c]).max(0.0) * kink;
             }
         }
         for (p, r) in pts.dirs.iter().enumerate() {
-            let mu = r.dot(d);
-            if mu < -rho {
-                continue;
-            }
-            let (_, k1, lap) = kernel.at(mu);
-            // grad_l K(R.l) = K'(mu) (R - mu l), along the centroid's offset.
-            let first = k1 * (*r - mu * d).dot(delta);
-            let mut e = 0.25 * s2 * lap;
-            if mu.abs() < rho {
-                e += kernel.kink() * (rho - mu.abs()).powi(2) / (4.0 * rho);
-            }
-            for c in 0..3 {
-                out[p][c] = w * ((l_i[c] - pts.own[p][c]) * e + l_i[c] * first);
-            }
+            out[p] = t.at(kernel, *r, pts.own[p]);
         }
         out
     };
@@ -219,7 +299,7 @@ pub fn certify(
                 let g = term_at(term);
                 let d = dir(g);
                 for (p, r) in dirs.iter().enumerate() {
-                    let (kv, _, _) = kernel.at(r.dot(d));
+                    let (kv, ..) = kernel.at(r.dot(d));
                     den[p] += kv * f64::from(all.omega[g]);
                     for c in 0..3 {
                         num[p][c] += kv * f64::from(all.weighted[c][g]);
@@ -346,5 +426,135 @@ pub fn certify(
     Certified {
         runs: collect_runs(results.into_iter().map(|r| r.0).collect()),
         tiles,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::solid_angle::cube_texel_solid_angle;
+    use crate::plan::tiles::source_index;
+
+    /// A face-64 sky of 1 with an area strip of 200 (10 deg high in azimuth's span,
+    /// 2.8 deg wide: family member 8000027's) and a 3 deg disc of 5000.
+    fn strip_cube() -> Cubemap {
+        let n = 64;
+        let mut c = Cubemap::new(n);
+        for (face, i, j, d) in Cubemap::texel_directions(n).collect::<Vec<_>>() {
+            let (phi, theta) = (d.z.atan2(d.x), d.y.acos());
+            let mut v = 1.0;
+            if (-0.2755..0.3042).contains(&phi) && (0.6789..0.7276).contains(&theta) {
+                v = 200.0;
+            }
+            if d.angle_between(DVec3::new(-0.6, -0.3, 0.74).normalize()) < 0.05 {
+                v = 5000.0;
+            }
+            let k = c.index(face, i, j);
+            c.texels[k] = [v; 3];
+        }
+        c
+    }
+
+    /// `TermError::at`'s estimate against the term's error integrated exactly (each top
+    /// texel constant, 8 x 8 sub-cells of exact solid angle), over every term of levels
+    /// 1-3 (faces 32-8) that holds strip or disc, and every 97th sky term, at R 10-60
+    /// deg from it (at least two half-diagonals, as a cut's terms are), for a narrow, a
+    /// middle and a rough lobe: within a quarter of the exact error plus the series'
+    /// remainder, 2 u^3 of the term (u: x's spread over the kernel's scale t / c).
+    /// Planted: the estimate halved fails; the previous estimate (the light's centroid
+    /// offset to first order, the area's spread for the light's) fails.
+    #[test]
+    fn the_estimate_carries_each_term_s_exact_error() {
+        let cube = strip_cube();
+        let pyramid = SourcePyramid::from_cube(&cube, 64);
+        let sizes = pyramid.sizes().to_vec();
+        let n = sizes[0];
+        let sub = 8;
+        // Top-level index -> (face, i, j).
+        let mut place = vec![(CubeFace::PosX, 0, 0); (6 * n * n) as usize];
+        for face in CubeFace::ALL {
+            for j in 0..n {
+                for i in 0..n {
+                    place[source_index(face.index(), i, j, n)] = (face, i, j);
+                }
+            }
+        }
+        let own = [1.0; 3];
+        let (mut worst, mut checked) = (0.0f64, 0);
+        for alpha in [0.02f64, 0.1, 0.4] {
+            let a2 = alpha * alpha;
+            let kernel = Kernel {
+                a2,
+                c: 0.5 * (1.0 - a2),
+            };
+            for l in 1..=3usize {
+                let count = 6 * sizes[l] * sizes[l];
+                let mut sky = 0;
+                for i in 0..count {
+                    let t = TermError::new(&pyramid, &level_offsets(&sizes), (l, i));
+                    let bright = t.l_i[0] > 1.5;
+                    if !bright {
+                        sky += 1;
+                        if sky % 97 != 0 {
+                            continue;
+                        }
+                    }
+                    let span = 4u32.pow(l as u32);
+                    let axis = t.d.any_orthonormal_vector();
+                    for (ka, angle) in [10.0f64, 20.0, 35.0, 60.0].iter().enumerate() {
+                        for az in 0..8 {
+                            let phi =
+                                std::f64::consts::TAU * (f64::from(az) + 0.37 * ka as f64) / 8.0;
+                            let off = glam::DQuat::from_axis_angle(t.d, phi) * axis;
+                            let r = (glam::DQuat::from_axis_angle(off, angle.to_radians()) * t.d)
+                                .normalize();
+                            let mu = r.dot(t.d);
+                            if mu < 2.0 * t.rho || angle.to_radians() < 2.0 * t.rho {
+                                continue;
+                            }
+                            let (kc, ..) = kernel.at(mu);
+                            let (mut num, mut den) = (0.0, 0.0);
+                            for q in i * span..(i + 1) * span {
+                                let (face, qi, qj) = place[q as usize];
+                                let lq = cube.get(face, qi, qj)[0] as f64;
+                                for b in 0..sub {
+                                    for a in 0..sub {
+                                        let (si, sj) = (qi * sub + a, qj * sub + b);
+                                        let d = cube_texel_direction(face, si, sj, n * sub);
+                                        let w = cube_texel_solid_angle(si, sj, n * sub);
+                                        let (k, ..) = kernel.at(r.dot(d));
+                                        num += k * w * lq;
+                                        den += k * w;
+                                    }
+                                }
+                            }
+                            let value = kc * t.w * t.l_i[0];
+                            let exact = (num - value) - own[0] * (den - kc * t.w);
+                            let est = t.at(kernel, r, own)[0];
+                            // The second-order series' remainder: u^3 of the term, u the
+                            // spread of x against the kernel's scale t / c.
+                            let x2 = t
+                                .moments
+                                .iter()
+                                .flatten()
+                                .map(|m| moments_along(m, r).1)
+                                .fold(0.0, f64::max);
+                            let u = kernel.c * x2.sqrt() / (kernel.a2 + kernel.c * (1.0 - mu));
+                            let allowed = 0.25 * exact.abs() + 2.0 * u.powi(3) * value;
+                            let miss = (est - exact).abs() / allowed;
+                            assert!(
+                                miss <= 1.0,
+                                "alpha {alpha} level {l} term {i} at {angle} deg: estimate \
+                                 {est:.4e}, exact {exact:.4e} (term {value:.4e}, u {u:.3})"
+                            );
+                            checked += 1;
+                            worst = worst.max(miss);
+                        }
+                    }
+                }
+            }
+        }
+        eprintln!("{checked} term-points, worst {worst:.3} of the allowed miss");
+        assert!(checked > 1000);
     }
 }

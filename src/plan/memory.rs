@@ -35,10 +35,10 @@ impl BakeSettings {
     /// bytes per level-0 texel (the resample's pair of cubes, the cubes and the encoded
     /// file; cubes are encoded from their texels, with no RGBA copy: face 2048, 1217 MB
     /// peak with a 512 source pyramid, `scripts/bench-memory.sh`), counted as 46 (58 for
-    /// 32-bit floats; the pyramid's 60 per texel of its top face on top); the Charlie
-    /// chain ~43 more; the probe is its storage as decoded (4, 6 or 12 bytes per texel,
-    /// `texture::equirect::ProbeTexels`) plus its 1-byte-per-texel mask and the file's
-    /// bytes while it decodes.
+    /// 32-bit floats; the pyramid's 64 per texel of its top face on top, its levels and
+    /// their light and area moments); the Charlie chain ~43 more; the probe is its
+    /// storage as decoded (4, 6 or 12 bytes per texel, `texture::equirect::ProbeTexels`)
+    /// plus its 1-byte-per-texel mask and the file's bytes while it decodes.
     #[must_use]
     pub fn memory_estimate(&self, probe: ProbeFootprint) -> u64 {
         let cube = |n: u32| 6 * u64::from(n) * u64::from(n);
@@ -63,7 +63,7 @@ impl BakeSettings {
         } else {
             0
         };
-        let source = self.fast.as_ref().map_or(0, |f| cube(f.source_size) * 60);
+        let source = self.fast.as_ref().map_or(0, |f| cube(f.source_size) * 64);
         const BASE: u64 = 64 << 20;
         BASE + specular
             + irradiance
