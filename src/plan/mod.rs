@@ -8,6 +8,7 @@ pub mod charlie;
 pub mod fast;
 pub mod lut;
 pub mod memory;
+pub mod moments;
 pub mod scene;
 pub mod settings;
 pub mod source;
