@@ -19,9 +19,9 @@
 //! mean, not about c_i, keeps a light that lies along one side of a coarse texel exact
 //! to first order: a strip across an 11 deg texel 40 deg from a narrow lobe's centre
 //! errs by 13 % of the term, which a Taylor series about c_i put at 1 % (family member
-//! 8000027, mip 1 off by 1.7 %). A top-level texel is taken as uniform, a_i = b_i =
-//! s^2 / 4 Lap K for mean squared radius s^2 = rho^2 / 3 (rho its half-diagonal), the
-//! spherical Laplacian of K(mu) being (1 - mu^2) K'' - 2 mu K'. Across the horizon, where
+//! 8000027, mip 1 off by 1.7 %). A top-level texel is taken as uniform and isotropic,
+//! a_i = b_i = s^2 / 4 Lap K for mean squared radius s^2 = W_i / 6 (a square of its solid
+//! angle), the spherical Laplacian of K(mu) being (1 - mu^2) K'' - 2 mu K'. Across the horizon, where
 //! K = max(., 0) has a kink of slope K'(0), the texel's convex mean adds
 //! K'(0) (rho - |mu|)^2 / (4 rho) to both. The terms are signed, so the estimate keeps the
 //! cancellations that make a cut accurate. It is taken at the tile's centre and corners,
@@ -156,10 +156,9 @@ impl TermError {
                 f64::from(all.dir[2][g]),
             ),
             rho: std::f64::consts::SQRT_2 / f64::from(sizes[l]),
-            moments: (l > 0).then(|| {
-                let m = pyramid.light_moments(g);
-                [m.light.map(f64::from), m.area.map(f64::from)]
-            }),
+            moments: pyramid
+                .light_moments(g)
+                .map(|m| [m.light.map(f64::from), m.area.map(f64::from)]),
         }
     }
 

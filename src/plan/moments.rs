@@ -9,8 +9,8 @@ use rayon::prelude::*;
 
 /// Where a merged texel's radiance lies within it, and where its area does: about the
 /// texel's direction c, the first and second moments of d - c over its luminance x solid
-/// angle and over its solid angle (d: the directions of the top level's texels it
-/// covers, each taken as a point). A kernel K(R.d) is a function of x = R.(d - c) alone,
+/// angle and over its solid angle (d over the top level's texels it covers, each
+/// uniform over its own solid angle, `TopTexels`). A kernel K(R.d) is a function of x = R.(d - c) alone,
 /// so these give x's mean and mean square under either weight (`plan::certify`).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct LightMoments {
@@ -93,7 +93,6 @@ pub(crate) fn light_moments(
 /// The top level's texels' own moments over their solid angle, from one face's table:
 /// every face is a signed permutation P of the frame (a, b, 1) (`CubeFace::direction`),
 /// so a texel's moments are P m and P M P^T of its place's on the face.
-#[derive(Clone, Debug, Default)]
 pub(crate) struct TopTexels {
     n: u32,
     /// Per (i, j) (row-major): about its centre direction in the face's frame, the
@@ -200,7 +199,7 @@ impl TopTexels {
 
 /// [`LightMoments`] about `c` from the light's and the area's sums (see `light_moments`):
 /// about c the second moment is E[d d^T] - c E[d]^T - E[d] c^T + c c^T.
-pub(crate) fn moments_about(c: [f64; 3], s: &[[f64; 10]; 2]) -> LightMoments {
+fn moments_about(c: [f64; 3], s: &[[f64; 10]; 2]) -> LightMoments {
     let of = |v: &[f64; 10]| -> [f32; 9] {
         if v[0].is_nan() || v[0] <= 0.0 {
             return [0.0; 9];

@@ -15,7 +15,7 @@ use crate::math::direction::{cube_texel_direction, CubeFace};
 use crate::math::solid_angle::{
     cube_texel_solid_angle, equirect_texel_solid_angle, face_area_integral,
 };
-use crate::plan::moments::{light_moments, moments_about, LightMoments, Texels, TopTexels};
+use crate::plan::moments::{light_moments, LightMoments, Texels, TopTexels};
 use crate::plan::tiles::source_index;
 use crate::texture::equirect::LUMINANCE;
 use crate::texture::{Cubemap, Equirect};
@@ -128,7 +128,6 @@ pub struct SourcePyramid {
     all: SourceSet,
     sizes: Vec<u32>,
     moments: Vec<LightMoments>,
-    top_texels: TopTexels,
     mean: f64,
 }
 
@@ -157,7 +156,6 @@ impl SourcePyramid {
             }
             merged = Some(merge_2x2(cube));
         }
-        let top_texels = TopTexels::new(sizes.first().copied().unwrap_or(0));
         let moments = light_moments(
             Texels {
                 dir: &all.dir,
@@ -165,7 +163,7 @@ impl SourcePyramid {
                 omega: &all.omega,
             },
             &sizes,
-            &top_texels,
+            &TopTexels::new(sizes.first().copied().unwrap_or(0)),
         );
         // The mean luminance over the top level (each texel's luminance x solid angle).
         let top = sizes.first().map_or(0, |&n| 6 * (n * n) as usize);
@@ -181,25 +179,17 @@ impl SourcePyramid {
             all,
             sizes,
             moments,
-            top_texels,
             mean,
         }
     }
 
     /// The [`LightMoments`] of texel `g` (in [`SourcePyramid::all`]'s order): where its
-    /// radiance lies within it, and its area. A top-level texel is uniform: both are its
-    /// area's.
+    /// radiance lies within it, and its area. `None` on the top level, whose texels are
+    /// uniform (the certificate takes them as isotropic).
     #[must_use]
-    pub fn light_moments(&self, g: usize) -> LightMoments {
+    pub fn light_moments(&self, g: usize) -> Option<LightMoments> {
         let top = self.sizes.first().map_or(0, |&n| 6 * (n * n) as usize);
-        match g.checked_sub(top) {
-            Some(k) => self.moments.get(k).copied().unwrap_or_default(),
-            None => {
-                let c = [0, 1, 2].map(|a| f64::from(self.all.dir[a][g]));
-                let raw = self.top_texels.raw(g);
-                moments_about(c, &[raw, raw])
-            }
-        }
+        self.moments.get(g.checked_sub(top)?).copied()
     }
 
     /// Every level's texels, concatenated largest first (at `plan::fast::level_offsets`
