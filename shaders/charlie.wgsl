@@ -3,27 +3,29 @@
 // level of K(mu) (radiance x dw) / sum K(mu) dw, K(mu) = max(mu, 0) (1 - mu)^half_k,
 // mu = r.l, the sparse bright set added to the numerator (or, with tiles_per_side =
 // 0, the sparse set alone over the kernel's exact normalisation). Mip 0 (ring = 1): the mean
-// of level 0 along the great circle perpendicular to r (the frame of the Sample
-// Renderer's generateTBN): the rest (level 0 without the sparse set) at points,
-// nearest texel (none: count = 0), plus each ring cell's sparse radiance times the
-// circle's exact angle inside it / 2 pi (ring_arc). One invocation per output texel,
-// one dispatch per face.
+// of level 0 along the great circle perpendicular to r: the rest (level 0 without the
+// sparse set) walked face by face along the circle's line (ring_rest; none: top_size =
+// 0), plus each ring cell of the texel's tile (in the frame of the Sample Renderer's
+// generateTBN) its sparse radiance times the circle's exact angle inside it / 2 pi
+// (ring_arc). One invocation per output texel, one dispatch per face.
 
 // Keep in sync: backend::gpu::charlie::Params (#[repr(C)], 32 bytes).
 struct Params {
     size: u32,
     face: u32,
-    // Ring points (mip 0).
+    // Mip 0: the length of the texel list in tile_runs (list mode), or 0. Mips >= 1: 1
+    // where the runs are of the sparse tree's set (src), else 0.
     count: u32,
     // Texels of the sparse set (mips >= 1) or ring cells (mip 0).
     sun_count: u32,
     half_k: f32,
     // 1 on mip 0's ring.
     ring: u32,
-    // Face size of the ring's rest.
+    // Face size of the ring's rest (0: the cells alone).
     top_size: u32,
-    // Output tiles per face side (mips >= 1, plan::fast::tiles_per_side); 0 for the
-    // sparse set's part alone (plan::charlie::CharliePart::Sun).
+    // Output tiles per face side (plan::fast::tiles_per_side) of the lobes' runs (mips
+    // >= 1; 0 for the sparse set's part alone, plan::charlie::CharliePart::Sun) or of
+    // the ring cells' runs (mip 0).
     tiles_per_side: u32,
 }
 
@@ -34,24 +36,23 @@ struct Texel {
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
-// The pyramid's concatenated texels (mips >= 1).
+// The pyramid's concatenated texels (mips >= 1), or the sparse tree's set (count = 1).
 @group(0) @binding(1) var<storage, read> src: array<Texel>;
 @group(0) @binding(2) var<storage, read> sun: array<Texel>;
 // The rest (the probe without the sparse set at the chain's top face), face-major,
-// row-major, RGB + 1 (mip 0).
+// row-major, as plan::charlie::ring_rest weights it: (RGB w, w), then transposed (mip 0).
 @group(0) @binding(3) var<storage, read> top: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read_write> out_face: array<vec4<f32>>;
 // Mip 0's ring cells (plan::charlie::RingCell), 6 per cell: (centre, reach_sin), the
 // four half-space normals (p, 0), (sparse radiance, 0).
 @group(0) @binding(5) var<storage, read> cells: array<vec4<f32>>;
 // Mips >= 1: per output tile (face, row, column order) its range [start, end) of runs,
-// and the runs [start, end) of `src` (plan::charlie::CharlieLevel::tile_runs). Mip 0
-// with tiles_per_side > 0: tile_runs holds a list of texels (x) instead.
+// and the runs [start, end) of `src` (plan::charlie::CharlieLevel::tile_runs). Mip 0:
+// the same of ring cells (plan::charlie::ring_cell_runs), or in list mode (count > 0)
+// a list of texels (x).
 @group(0) @binding(6) var<storage, read> tile_runs: array<vec2<u32>>;
 @group(0) @binding(7) var<storage, read> runs: array<vec2<u32>>;
 // (TILE: plan::fast::TILE, from the shared prelude.)
-// Keep in sync: plan::charlie::RING_RESEED.
-const RING_RESEED: u32 = 32u;
 
 const PI: f32 = 3.14159265358979;
 const TAU: f32 = 6.28318530717959;
@@ -85,33 +86,77 @@ fn ring_arc(t: vec3<f32>, b: vec3<f32>, k: u32) -> f32 {
     return len;
 }
 
-fn to_index(c: f32, ma: f32, n: u32) -> u32 {
-    let x = floor((c / ma + 1.0) * 0.5 * f32(n));
-    return min(u32(max(x, 0.0)), n - 1u);
+// plan::charlie::face_line: the circle perpendicular to r on `face` as the line
+// ro + a ru + b rv = 0 of the face coordinates.
+fn face_line(face: u32, r: vec3<f32>) -> vec3<f32> {
+    switch face {
+        case 0u: { return vec3<f32>(r.x, -r.z, -r.y); }
+        case 1u: { return vec3<f32>(-r.x, r.z, -r.y); }
+        case 2u: { return vec3<f32>(r.y, r.x, r.z); }
+        case 3u: { return vec3<f32>(-r.y, r.x, -r.z); }
+        case 4u: { return vec3<f32>(r.z, r.x, -r.y); }
+        default: { return vec3<f32>(-r.z, -r.x, -r.y); }
+    }
 }
 
-// Index of the texel of a face-major, row-major cube of face size n that d falls in
-// (Vulkan face selection, as math::direction::direction_to_cube).
-fn lookup_index(d: vec3<f32>, n: u32) -> u32 {
-    let a = abs(d);
-    var face = 0u;
-    var sc = 0.0;
-    var tc = 0.0;
-    var ma = 0.0;
-    if (a.x >= a.y && a.x >= a.z) {
-        ma = a.x;
-        tc = -d.y;
-        if (d.x >= 0.0) { face = 0u; sc = -d.z; } else { face = 1u; sc = d.z; }
-    } else if (a.y >= a.z) {
-        ma = a.y;
-        sc = d.x;
-        if (d.y >= 0.0) { face = 2u; tc = d.z; } else { face = 3u; tc = -d.z; }
-    } else {
-        ma = a.z;
-        tc = -d.y;
-        if (d.z >= 0.0) { face = 4u; sc = d.x; } else { face = 5u; sc = -d.x; }
+// backend::cpu::charlie::ring_rest: the rest's mean along the circle perpendicular to r,
+// each face's line walked column by column along the axis it is at most 45 deg to.
+fn ring_rest(r: vec3<f32>) -> vec3<f32> {
+    let n = params.top_size;
+    let nf = f32(n);
+    var acc = vec4<f32>(0.0);
+    for (var face = 0u; face < 6u; face = face + 1u) {
+        let l = face_line(face, r);
+        let ro = l.x;
+        var p = l.y;
+        var q = l.z;
+        var base = face * n * n;
+        if (abs(l.z) < abs(l.y)) {
+            // The transposed copy (plan::charlie::ring_rest) for the walk along b.
+            p = l.z;
+            q = l.y;
+            base = (6u + face) * n * n;
+        }
+        if (abs(ro) > 2.0 * abs(q)) {
+            continue;
+        }
+        let m = -p / q;
+        let y0 = 0.5 * nf * (1.0 - (ro - p) / q);
+        var xs = 0.0;
+        var xe = nf;
+        if (m != 0.0) {
+            let a = -y0 / m;
+            let b = (nf - y0) / m;
+            xs = max(xs, min(a, b));
+            xe = min(xe, max(a, b));
+        } else if (y0 < 0.0 || y0 > nf) {
+            continue;
+        }
+        if (xs >= xe) {
+            continue;
+        }
+        var inv_m = 0.0;
+        if (m != 0.0) {
+            inv_m = 1.0 / m;
+        }
+        var f = vec4<f32>(0.0);
+        let i1 = min(u32(ceil(xe)), n);
+        for (var i = u32(xs); i < i1; i = i + 1u) {
+            let xl = max(f32(i), xs);
+            let xr = min(f32(i + 1u), xe);
+            let len = max(xr - xl, 0.0);
+            let yl = y0 + m * xl;
+            let yr = y0 + m * xr;
+            let jl = min(u32(max(yl, 0.0)), n - 1u);
+            let jr = min(u32(max(yr, 0.0)), n - 1u);
+            // Where the column stays in one row, jl = jr and the split does not matter.
+            let right = clamp((yr - f32(max(jl, jr))) * inv_m, 0.0, len);
+            let at = base + i;
+            f = f + (len - right) * top[at + jl * n] + right * top[at + jr * n];
+        }
+        acc = acc + (1.0 / abs(q)) * f;
     }
-    return (face * n + to_index(tc, ma, n)) * n + to_index(sc, ma, n);
+    return acc.xyz / acc.w;
 }
 
 fn kernel(mu: f32) -> f32 {
@@ -127,9 +172,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     // Mip 0's texel list (tiles_per_side: its length; face: this dispatch's offset):
     // texel tile_runs[face + gid.x].x of the cube; otherwise texel gid.x of `face`.
     var r = vec3<f32>(0.0);
-    if (params.ring == 1u && params.tiles_per_side > 0u) {
+    if (params.ring == 1u && params.count > 0u) {
         let q = params.face + gid.x;
-        if (q >= params.tiles_per_side) {
+        if (q >= params.count) {
             return;
         }
         let k = tile_runs[q].x;
@@ -141,49 +186,45 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         r = texel_direction(params.face, gid.x % n, gid.x / n, n);
     }
     if (params.ring == 1u) {
-        var up = vec3<f32>(0.0, 1.0, 0.0);
-        if (abs(r.y) > 0.999) {
-            up = vec3<f32>(0.0, 0.0, sign(r.y));
+        var ring = vec3<f32>(0.0);
+        if (params.top_size > 0u) {
+            ring = ring_rest(r);
         }
-        let t = normalize(cross(up, r));
-        let b = cross(r, t);
-        let step = 6.28318530717959 / f32(max(params.count, 1u));
-        // backend::cpu::charlie::ring_texel: rotated point to point, re-seeded every
-        // RING_RESEED (plan::charlie) points.
-        let ss = sin(step);
-        let cs = cos(step);
-        var s = 0.0;
-        var c = 1.0;
-        var acc = vec3<f32>(0.0);
-        for (var k = 0u; k < params.count; k = k + 1u) {
-            if (k % RING_RESEED == 0u) {
-                let phi = step * (f32(k) + 0.5);
-                s = sin(phi);
-                c = cos(phi);
+        if (params.sun_count > 0u) {
+            var up = vec3<f32>(0.0, 1.0, 0.0);
+            if (abs(r.y) > 0.999) {
+                up = vec3<f32>(0.0, 0.0, sign(r.y));
             }
-            let d = t * c + b * s;
-            let s1 = s * cs + c * ss;
-            c = c * cs - s * ss;
-            s = s1;
-            acc = acc + top[lookup_index(d, params.top_size)].xyz;
-        }
-        var ring = acc / f32(max(params.count, 1u));
-        for (var k = 0u; k < params.sun_count; k = k + 1u) {
-            let c = cells[6u * k];
-            if (abs(dot(r, c.xyz)) > c.w) {
-                continue;
+            let t = normalize(cross(up, r));
+            let b = cross(r, t);
+            let tt = min(TILE, n);
+            let tile = (params.face * params.tiles_per_side + (gid.x / n) / tt)
+                * params.tiles_per_side + (gid.x % n) / tt;
+            let tr = tile_runs[tile];
+            for (var q = tr.x; q < tr.y; q = q + 1u) {
+                let run = runs[q];
+                for (var k = run.x; k < run.y; k = k + 1u) {
+                    let c = cells[6u * k];
+                    if (abs(dot(r, c.xyz)) > c.w) {
+                        continue;
+                    }
+                    ring = ring + (ring_arc(t, b, k) / TAU) * cells[6u * k + 5u].xyz;
+                }
             }
-            ring = ring + (ring_arc(t, b, k) / TAU) * cells[6u * k + 5u].xyz;
         }
         out_face[gid.x] = vec4<f32>(ring, 1.0);
         return;
     }
     var num = vec3<f32>(0.0);
     var den = 0.0;
-    if (params.tiles_per_side == 0u) {
-        // plan::charlie::kernel_norm: 2 pi / ((h + 1)(h + 2)).
+    // The sparse set's part alone (count = 1: the runs are of the sparse tree's set,
+    // plan::sparse::SparseTree::above_horizon_runs) over the kernel's exact
+    // normalisation, plan::charlie::kernel_norm: 2 pi / ((h + 1)(h + 2)).
+    let sun_alone = params.count == 1u;
+    if (sun_alone) {
         den = TAU / ((params.half_k + 1.0) * (params.half_k + 2.0));
-    } else {
+    }
+    if (params.tiles_per_side > 0u) {
         let t = min(TILE, n);
         let tile = (params.face * params.tiles_per_side + (gid.x / n) / t)
             * params.tiles_per_side + (gid.x % n) / t;
@@ -193,7 +234,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             for (var k = run.x; k < run.y; k = k + 1u) {
                 let s = src[k];
                 let w = kernel(dot(r, s.dir_omega.xyz));
-                den = den + w * s.dir_omega.w;
+                if (!sun_alone) {
+                    den = den + w * s.dir_omega.w;
+                }
                 num = num + w * s.weighted.xyz;
             }
         }

@@ -185,3 +185,37 @@ backend_test!(
         check_sampled_at_256(&small_real_probe(), backend, "apartment");
     }
 );
+
+/// The two backends agree texel by texel on every Charlie mip at face 256 with a sun
+/// (mip 0's ring in its split passes, the cells per tile, the lobes): within the
+/// default's tolerance, 0.5 % of the texel (f32 rounding in different orders, and mip
+/// 0's check of its upsampled rest may then redo a tile on one backend and not the
+/// other, which moves it by up to the tolerance; a pass left out or a tile's cells
+/// misread is ~100 %).
+#[test]
+#[ignore = "gpu: the GPU backend (an adapter; lavapipe in CI)"]
+fn cpu_and_gpu_agree_at_face_256_with_a_sun() {
+    let Some(gpu) = crate::gpu::gpu_or_skip(module_path!()) else {
+        return;
+    };
+    let probe = sun_probe();
+    let cpu = charlie_products(&probe, 256, &crate::gpu::CPU);
+    let got = charlie_products(&probe, 256, gpu);
+    for (m, (a, b)) in cpu.iter().zip(&got).enumerate() {
+        let mut worst = (0.0f32, 0usize);
+        for (k, (x, y)) in a.texels.iter().zip(&b.texels).enumerate() {
+            for c in 0..3 {
+                let d = (x[c] - y[c]).abs() / x[c].abs().max(1e-6);
+                if d > worst.0 {
+                    worst = (d, k);
+                }
+            }
+        }
+        let k = worst.1;
+        eprintln!(
+            "charlie cpu/gpu mip {m}: worst {:.2e} at texel {k} ({:?} vs {:?})",
+            worst.0, a.texels[k], b.texels[k]
+        );
+        assert!(worst.0 <= 5e-3, "mip {m}: texel {k} differs by {}", worst.0);
+    }
+}

@@ -357,6 +357,7 @@ impl Backend {
             Backend::Cpu => Ok(cpu::charlie::prefilter_charlie(
                 src.pyramid,
                 src.sun,
+                src.sparse,
                 rest,
                 cells,
                 level,
@@ -367,6 +368,7 @@ impl Backend {
                 ctx,
                 src.resident()?,
                 src.pyramid.sizes(),
+                src.sparse,
                 rest,
                 cells,
                 level,

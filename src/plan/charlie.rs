@@ -36,12 +36,27 @@
 //! perpendicular to R (uniform in azimuth), taken on the specular cube's level 0 (the
 //! whole probe box-filtered at the chain's top face, as every level-0 texel is). It is
 //! split like the lobes: the rest (level 0 without the sparse bright set, its contrast
-//! bounded by the sparse threshold) along the circle at 2 points per texel of a face
-//! edge, nearest texel; the sparse set's part of each texel it reaches ([`RingCell`])
-//! times the exact angle of the circle inside that texel (one arc, where four half
-//! circles overlap: one `atan2` each), so a sun's contribution does not depend on how
-//! points happen to fall on its few texels (with points alone, 15 % rel-RMSE on a
-//! synthetic sun; tests/charlie.rs).
+//! bounded by the sparse threshold) walked exactly along the circle ([`ring_rest`]); the
+//! sparse set's part of each texel it reaches ([`RingCell`], listed per output tile by
+//! [`ring_cell_runs`]) times the exact angle of the circle inside that texel (one arc,
+//! where four half circles overlap: one `atan2` each), so a sun's contribution does not
+//! depend on how the walk meets its few texels.
+//!
+//! The walk: a great circle is a straight line on every cube face it crosses (the face is
+//! a gnomonic projection), so on each face the circle perpendicular to R is the line
+//! R.o + a R.u + b R.v = 0 of the face coordinates (a, b), walked column by column along
+//! the axis it is at most 45 deg to; each column's piece is split exactly between the at
+//! most two texels it crosses. Along the line at distance P from the face centre, the
+//! circle's angle is d(theta) = sqrt(1 + P^2) ds / (1 + a^2 + b^2), and with ds =
+//! sqrt(1 + m^2) da (m the slope) and R, o, u, v unit and orthonormal, sqrt(1 + P^2)
+//! sqrt(1 + m^2) = 1 / |R.v| (or |R.u|, the larger): so each face's pieces are weighted
+//! by their length in columns / |R.v| times w = 1 / (1 + a^2 + b^2) at the texel centre
+//! ([`ring_rest`] premultiplies it), and the mean is divided by the same sum of weights
+//! (a constant gives itself exactly). Against the exact ring (every crossing sorted,
+//! exact angles; `bench::charlie::exact_ring`) the only difference is w taken at the
+//! texel centre, whose first-order part cancels along the line. It replaced points
+//! uniform in angle, nearest texel, 2 per texel (14x the work per texel at face 256, and
+//! an error at every texel boundary the circle crosses).
 
 use crate::math::direction::{cube_texel_direction, CubeFace};
 use crate::plan::fast::{quadtree_runs, Cut, TileRuns};
@@ -51,8 +66,6 @@ use std::f64::consts::{FRAC_PI_2, PI};
 
 /// Source texels per kernel width (its peak's distance above the horizon).
 pub const TEXELS_PER_WIDTH: f64 = 4.0;
-/// Ring points per level-0 texel along a face edge (a great circle crosses ~4 faces).
-pub const RING_PER_TEXEL: u32 = 2;
 /// Mips >= 1: output texels per kernel width at which the rest's part is summed before
 /// it is upsampled ([`CharlieLevel::passes`]): half the source level's
 /// [`TEXELS_PER_WIDTH`]. Measured (`iblbake bench --charlie`, docs/bench): mip 1's
@@ -67,9 +80,6 @@ pub const MIN_REST_SIZE: u32 = 32;
 /// --charlie`, faces 256 and 512, a real probe and a sun): rel-RMSE 0.2-0.5 % (p99
 /// <= 1.8 %) at 128; 0.7-1.4 % (p99 2-4 %) at 64.
 pub const RING_REST_SIZE: u32 = 128;
-/// The ring's points are rotated from one to the next and re-seeded with an exact
-/// `sin_cos` every this many (both backends).
-pub const RING_RESEED: u32 = 32;
 
 /// One mip of the Charlie cube.
 #[derive(Clone, Debug, PartialEq)]
@@ -89,9 +99,6 @@ pub struct CharlieLevel {
     /// ([`CharlieLevel::tile_runs`]): mu above which K(mu) is below 1/10 of its peak,
     /// then below 1/100 (> 1: none).
     pub cap_mu: [f64; 2],
-    /// Mip 0: the ring's points per circle for the rest (the probe without the sparse
-    /// set, box-filtered at the chain's top face, or merged 2 x 2 down to `ring_top`).
-    pub ring_points: u32,
     /// Mip 0: the face of the rest the ring reads (the chain's top face, or for the
     /// rest's pass, `rest_size`: finer texels only move the circle's average within
     /// what the upsample smooths over; measured, reading 2x finer there took the ring's
@@ -160,8 +167,7 @@ impl CharlieLevel {
             ..self.clone()
         };
         if self.is_ring() {
-            coarse.ring_top = self.ring_top.min(self.rest_size);
-            coarse.ring_points = 4 * RING_PER_TEXEL * coarse.ring_top;
+            coarse.ring_top = self.ring_top;
         }
         vec![
             (coarse, CharliePart::Rest),
@@ -240,6 +246,112 @@ pub fn ring_cells(top: &Cubemap, rest: &Cubemap) -> Vec<RingCell> {
     cells
 }
 
+/// The rest as mip 0's walk reads it (module doc): per texel of `rest`, its radiance
+/// times w and w, w = 1 / (1 + a^2 + b^2) at the texel centre (the circle's angle per
+/// unit of line length, up to each face's constant); the six faces face-major,
+/// row-major, then the six again transposed (column-major), so that a walk along
+/// either axis reads consecutive texels.
+#[must_use]
+pub fn ring_rest(rest: &Cubemap) -> Vec<[f32; 4]> {
+    let n = rest.size as usize;
+    let coord = |k: usize| 2.0 * (k as f64 + 0.5) / n as f64 - 1.0;
+    let at = |f: usize, i: usize, j: usize| {
+        let t = rest.texels[(f * n + j) * n + i];
+        let (a, b) = (coord(i), coord(j));
+        let w = (1.0 / (1.0 + a * a + b * b)) as f32;
+        [t[0] * w, t[1] * w, t[2] * w, w]
+    };
+    let mut out = Vec::with_capacity(12 * n * n);
+    for f in 0..6 {
+        for j in 0..n {
+            out.extend((0..n).map(|i| at(f, i, j)));
+        }
+    }
+    for f in 0..6 {
+        for i in 0..n {
+            out.extend((0..n).map(|j| at(f, i, j)));
+        }
+    }
+    out
+}
+
+/// The circle perpendicular to `r` on face `face` (`CubeFace::ALL` order) as the line
+/// `ro + a ru + b rv = 0` of the face coordinates of `CubeFace::direction`:
+/// `[ro, ru, rv] = [r.o, r.u, r.v]` for the face's centre o and axes u (a), v (b).
+#[must_use]
+pub fn face_line(face: usize, r: [f32; 3]) -> [f32; 3] {
+    let [x, y, z] = r;
+    match face {
+        0 => [x, -z, -y],
+        1 => [-x, z, -y],
+        2 => [y, x, z],
+        3 => [-y, x, -z],
+        4 => [z, x, -y],
+        _ => [-z, -x, -y],
+    }
+}
+
+/// Per output tile of a cube of face `size` (tile order of `plan::tiles::tile_cone`),
+/// runs of indices into `cells` of the ring cells some texel of the tile reaches: a
+/// circle perpendicular to R meets a cell only if |R . centre| <= the cell's
+/// `reach_sin`, and R is within the tile's radius of its centre, so a tile keeps the
+/// cells with |centre_tile . centre| <= sin(asin(reach_sin) + radius) (f64, widened by
+/// 1e-6). Tested first per block of 4 x 4 tiles, then per tile from the block's list.
+#[must_use]
+pub fn ring_cell_runs(cells: &[RingCell], size: u32) -> TileRuns {
+    use crate::plan::tiles::{collect_runs, tile_cone, tiles_per_side};
+    use rayon::prelude::*;
+    let per_side = tiles_per_side(size);
+    let reach: Vec<(glam::DVec3, f64)> = cells
+        .iter()
+        .map(|c| {
+            let centre = glam::Vec3::from_array(c.centre).as_dvec3();
+            (centre, f64::from(c.reach_sin).clamp(0.0, 1.0).asin())
+        })
+        .collect();
+    let keeps = |centre: glam::DVec3, radius: f64, k: usize| {
+        let (c, a) = reach[k];
+        centre.dot(c).abs() <= ((a + radius).min(FRAC_PI_2)).sin() + 1e-6
+    };
+    // Blocks of 4 x 4 tiles: the block's cone is the tile cone of a cube 4x coarser.
+    let block = 4u32.min(per_side);
+    let blocks = per_side / block;
+    let block_size = (size / block).max(1);
+    let block_lists: Vec<Vec<u32>> = (0..6 * blocks * blocks)
+        .into_par_iter()
+        .map(|b| {
+            let (_, centre, radius) = tile_cone(b, block_size);
+            (0..cells.len() as u32)
+                .filter(|&k| keeps(centre, radius, k as usize))
+                .collect()
+        })
+        .collect();
+    let per_tile: Vec<Vec<[u32; 2]>> = (0..6 * per_side * per_side)
+        .into_par_iter()
+        .map(|t| {
+            let (face, ti, tj) = (
+                t / (per_side * per_side),
+                t % per_side,
+                (t / per_side) % per_side,
+            );
+            let b = (face * blocks + tj / block) * blocks + ti / block;
+            let (_, centre, radius) = tile_cone(t, size);
+            let mut runs: Vec<[u32; 2]> = Vec::new();
+            for &k in &block_lists[b as usize] {
+                if !keeps(centre, radius, k as usize) {
+                    continue;
+                }
+                match runs.last_mut() {
+                    Some(run) if run[1] == k => run[1] = k + 1,
+                    _ => runs.push([k, k + 1]),
+                }
+            }
+            runs
+        })
+        .collect();
+    collect_runs(per_tile)
+}
+
 /// The Charlie cube's plan.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CharliePlan {
@@ -271,7 +383,6 @@ impl CharliePlan {
                         source_level: 0,
                         half_k: 0.0,
                         cap_mu: [2.0; 2],
-                        ring_points: 4 * RING_PER_TEXEL * spec.levels[0].size,
                         ring_top: spec.levels[0].size,
                         tolerance,
                         rest_size: l.size.min(RING_REST_SIZE),
@@ -290,7 +401,6 @@ impl CharliePlan {
                     source_level: index.min(pyramid_levels.saturating_sub(1) as u32),
                     half_k: 0.5 / alpha,
                     cap_mu: [0.1, 0.01].map(|f| falls_to(0.5 / alpha, f)),
-                    ring_points: 0,
                     ring_top: 0,
                     tolerance,
                     rest_size: (size / (TEXELS_PER_WIDTH as u32 / REST_TEXELS_PER_WIDTH))
@@ -326,12 +436,13 @@ pub fn check_texels(size: u32) -> Vec<u32> {
 }
 
 /// Check texels per output tile side ([`check_texels`]).
-pub const CHECKS_PER_TILE: u32 = 1;
+pub const CHECKS_PER_TILE: u32 = 2;
 
-/// The texels of every tile (face `size`) where a check texel's full-size rest `fine`
-/// differs from the upsampled `coarse` by more than `tolerance` of the texel's whole
-/// value `total` (luminance), the check texels themselves left out (they are exact):
-/// an estimate, per tile, of the upsample's error against the walk it replaces.
+/// The texels of every check cell (a tile's 1 / [`CHECKS_PER_TILE`] a side, face
+/// `size`) where its check texel's full-size rest `fine` differs from the upsampled
+/// `coarse` by more than `tolerance` of the texel's whole value `total` (luminance), the
+/// check texels themselves left out (they are exact): an estimate, per cell, of the
+/// upsample's error against the walk it replaces.
 #[must_use]
 pub fn failed_tiles(
     checks: &[u32],
@@ -340,20 +451,21 @@ pub fn failed_tiles(
     total: &Cubemap,
     tolerance: f64,
 ) -> Vec<u32> {
-    use crate::plan::tiles::{tiles_per_side, TILE};
+    use crate::plan::tiles::TILE;
     use crate::texture::equirect::LUMINANCE;
     let lum = |t: [f32; 3]| (0..3).map(|c| LUMINANCE[c] * f64::from(t[c])).sum::<f64>();
     let size = coarse.size;
-    let (t, per_side) = (TILE.min(size), tiles_per_side(size));
-    let tile_of = |k: u32| {
+    let cell = (TILE.min(size) / CHECKS_PER_TILE).max(1);
+    let per_side = size.div_ceil(cell);
+    let cell_of = |k: u32| {
         let (f, i, j) = (k / (size * size), k % size, (k / size) % size);
-        (f * per_side + j / t) * per_side + i / t
+        (f * per_side + j / cell) * per_side + i / cell
     };
     let mut failed = vec![false; (6 * per_side * per_side) as usize];
     for (&k, v) in checks.iter().zip(fine) {
         let d = (lum(*v) - lum(coarse.texels[k as usize])).abs();
         if d > tolerance * lum(total.texels[k as usize]) {
-            failed[tile_of(k) as usize] = true;
+            failed[cell_of(k) as usize] = true;
         }
     }
     let mut is_check = vec![false; coarse.texels.len()];
@@ -361,7 +473,7 @@ pub fn failed_tiles(
         is_check[k as usize] = true;
     }
     (0..6 * size * size)
-        .filter(|&k| failed[tile_of(k) as usize] && !is_check[k as usize])
+        .filter(|&k| failed[cell_of(k) as usize] && !is_check[k as usize])
         .collect()
 }
 
@@ -564,7 +676,7 @@ mod tests {
         let spec = SpecularPlan::new(256, 16, RoughnessMapping::Linear).unwrap();
         let p = CharliePlan::new(&spec, 64, 4, 5e-3);
         assert_eq!(p.levels.len(), 5);
-        assert!(p.levels[0].is_ring() && p.levels[0].ring_points == 2048);
+        assert!(p.levels[0].is_ring() && p.levels[0].ring_top == 256);
         let sizes: Vec<u32> = p.levels[1..].iter().map(|l| 64 >> l.source_level).collect();
         assert_eq!(sizes, [64, 32, 16, 16]);
         let (t, b) = frame([0.0, 0.0, 1.0]);

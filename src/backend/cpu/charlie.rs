@@ -8,9 +8,13 @@
 
 use super::fastpow;
 use crate::math::direction::{cube_texel_direction, CubeFace};
-use crate::plan::charlie::{frame, kernel_norm, CharlieLevel, CharliePart, RingCell, RING_RESEED};
+use crate::plan::charlie::{
+    face_line, frame, kernel_norm, ring_cell_runs, ring_rest as ring_rest_texels, CharlieLevel,
+    CharliePart, RingCell,
+};
 use crate::plan::fast::{tiles_per_side, TileRuns, TILE};
 use crate::plan::source::{SourcePyramid, SourceSet};
+use crate::plan::sparse::SparseTree;
 use crate::texture::Cubemap;
 use rayon::prelude::*;
 
@@ -134,10 +138,7 @@ pub fn charlie_texel(
     r: [f32; 3],
 ) -> [f32; 3] {
     if runs.is_empty() {
-        let mut num = [[0.0f32; LANES]; 3];
-        accumulate(sun, (0, sun.len()), r, level.half_k as f32, &mut num, None);
-        let z = kernel_norm(level.half_k as f32);
-        return num.map(|lanes| lanes.iter().sum::<f32>() / z);
+        return sun_texel(sun, level, r);
     }
     let half_k = level.half_k as f32;
     let mut num = [[0.0f32; LANES]; 3];
@@ -155,6 +156,16 @@ pub fn charlie_texel(
     accumulate(sun, (0, sun.len()), r, half_k, &mut num, None);
     let den: f32 = den.iter().sum();
     num.map(|lanes| lanes.iter().sum::<f32>() / den)
+}
+
+/// The sparse set's part alone of a texel of a mip >= 1: `set`'s texels summed over the
+/// kernel's exact normalisation (`plan::charlie::kernel_norm`).
+#[must_use]
+pub fn sun_texel(set: &SourceSet, level: &CharlieLevel, r: [f32; 3]) -> [f32; 3] {
+    let mut num = [[0.0f32; LANES]; 3];
+    accumulate(set, (0, set.len()), r, level.half_k as f32, &mut num, None);
+    let z = kernel_norm(level.half_k as f32);
+    num.map(|lanes| lanes.iter().sum::<f32>() / z)
 }
 
 /// The angle (radians) of the great circle {t cos a + b sin a} (t, b orthonormal) inside
@@ -184,57 +195,125 @@ pub fn ring_arc(t: [f32; 3], b: [f32; 3], cell: &RingCell) -> f32 {
     len
 }
 
-/// One texel of mip 0: the mean of level 0 along the great circle perpendicular to `r`:
-/// the rest (`rest`, level 0 without the sparse set) at `points` points (uniform in
-/// azimuth, nearest texel; none for `CharliePart::Sun`), plus each ring cell's sparse
-/// radiance times the circle's exact angle inside it over 2 pi.
+/// The rest's mean along the great circle perpendicular to `r`: `rest` is
+/// `plan::charlie::ring_rest` of a cube of face `n`; on each face the circle's line
+/// (`plan::charlie::face_line`) is walked column by column along the axis it is at most
+/// 45 deg to, each column's piece split exactly between the (at most two) texels it
+/// crosses, and the face's pieces weighted by 1 / |its larger coefficient| (derivation
+/// in `plan::charlie`).
 #[must_use]
-pub fn ring_texel(rest: &Cubemap, cells: &[RingCell], points: u32, r: [f32; 3]) -> [f32; 3] {
-    let (t, b) = frame(r);
-    let n = points;
-    let step = std::f32::consts::TAU / n.max(1) as f32;
-    // Point k at azimuth step (k + 1/2): each point's (sin, cos) from the last by one
-    // rotation, re-seeded every RING_RESEED points (the drift stays ~1e-6 rad).
-    let (ss, cs) = step.sin_cos();
-    let (mut s, mut c) = (0.0f32, 1.0f32);
-    let mut acc = [0.0f32; 3];
-    for k in 0..n {
-        if k % RING_RESEED == 0 {
-            (s, c) = (step * (k as f32 + 0.5)).sin_cos();
-        }
-        let d = [0, 1, 2].map(|i| t[i] * c + b[i] * s);
-        (s, c) = (s * cs + c * ss, c * cs - s * ss);
-        let v = rest.texels[lookup_index(d, rest.size)];
-        for ch in 0..3 {
-            acc[ch] += v[ch];
-        }
-    }
-    let mut out = acc.map(|v| v / n.max(1) as f32);
-    for cell in cells {
-        let m = r[0] * cell.centre[0] + r[1] * cell.centre[1] + r[2] * cell.centre[2];
-        if m.abs() > cell.reach_sin {
+pub fn ring_rest(rest: &[[f32; 4]], n: u32, r: [f32; 3]) -> [f32; 3] {
+    let nf = n as f32;
+    let nu = n as usize;
+    let mut acc = [0.0f32; 4];
+    for face in 0..6 {
+        let [ro, ru, rv] = face_line(face, r);
+        // Step along a (columns) where |slope| = |ru / rv| <= 1, else along b (rows).
+        // The transposed copy (`plan::charlie::ring_rest`) for the walk along b.
+        let (p, q, base) = if rv.abs() >= ru.abs() {
+            (ru, rv, face * nu * nu)
+        } else {
+            (rv, ru, (6 + face) * nu * nu)
+        };
+        // The line's distance from the face centre is |ro| / |(ru, rv)| >= |ro| / (2 |q|)
+        // ... > 1 / 2 sqrt 2 ... : beyond the half-diagonal sqrt 2 it misses the face.
+        if ro.abs() > 2.0 * q.abs() {
             continue;
         }
-        let w = ring_arc(t, b, cell) / std::f32::consts::TAU;
-        for ch in 0..3 {
-            out[ch] += w * cell.radiance[ch];
+        let m = -p / q;
+        // Minor texel coordinate y (0..n) at major coordinate x: y0 + m x.
+        let y0 = 0.5 * nf * (1.0 - (ro - p) / q);
+        let (mut xs, mut xe) = (0.0f32, nf);
+        if m != 0.0 {
+            let (a, b) = (-y0 / m, (nf - y0) / m);
+            xs = xs.max(a.min(b));
+            xe = xe.min(a.max(b));
+        } else if !(0.0..=nf).contains(&y0) {
+            continue;
+        }
+        if xs >= xe {
+            continue;
+        }
+        let inv_m = if m != 0.0 { 1.0 / m } else { 0.0 };
+        // Two sums (the piece before and after the row boundary) so that consecutive
+        // columns do not wait on one another; no branch: where the column stays in one
+        // row, jl = jr and the split does not matter.
+        let (mut fl, mut fr) = ([0.0f32; 4], [0.0f32; 4]);
+        for i in (xs as u32)..(xe.ceil() as u32).min(n) {
+            let xl = (i as f32).max(xs);
+            let xr = ((i + 1) as f32).min(xe);
+            let len = (xr - xl).max(0.0);
+            let (yl, yr) = (y0 + m * xl, y0 + m * xr);
+            let jl = (yl.max(0.0) as u32).min(n - 1);
+            let jr = (yr.max(0.0) as u32).min(n - 1);
+            // The piece past the row boundary y = max(jl, jr), in columns.
+            let right = ((yr - jl.max(jr) as f32) * inv_m).clamp(0.0, len);
+            let at = base + i as usize;
+            let (tl, tr) = (rest[at + jl as usize * nu], rest[at + jr as usize * nu]);
+            for c in 0..4 {
+                fl[c] += (len - right) * tl[c];
+                fr[c] += right * tr[c];
+            }
+        }
+        let f: [f32; 4] = std::array::from_fn(|c| fl[c] + fr[c]);
+        let s = 1.0 / q.abs();
+        for c in 0..4 {
+            acc[c] += s * f[c];
+        }
+    }
+    [0, 1, 2].map(|c| acc[c] / acc[3])
+}
+
+/// The sparse set's part of mip 0 at `r`: each ring cell's radiance times the circle's
+/// exact angle inside it over 2 pi, over `runs` of `cells` (the texel's tile's,
+/// `plan::charlie::ring_cell_runs`).
+#[must_use]
+pub fn ring_cells_at(cells: &[RingCell], runs: &[[u32; 2]], r: [f32; 3]) -> [f32; 3] {
+    let (t, b) = frame(r);
+    let mut out = [0.0f32; 3];
+    for &[lo, hi] in runs {
+        for cell in &cells[lo as usize..hi as usize] {
+            let m = r[0] * cell.centre[0] + r[1] * cell.centre[1] + r[2] * cell.centre[2];
+            if m.abs() > cell.reach_sin {
+                continue;
+            }
+            let w = ring_arc(t, b, cell) / std::f32::consts::TAU;
+            for ch in 0..3 {
+                out[ch] += w * cell.radiance[ch];
+            }
         }
     }
     out
 }
 
+/// The texels of `runs` of `all`, in order, as one set (directions, radiance x solid
+/// angle and solid angle).
+fn gather(all: &SourceSet, runs: &[[u32; 2]]) -> SourceSet {
+    let mut set = SourceSet::default();
+    for &[lo, hi] in runs {
+        let (lo, hi) = (lo as usize, hi as usize);
+        for c in 0..3 {
+            set.dir[c].extend_from_slice(&all.dir[c][lo..hi]);
+            set.weighted[c].extend_from_slice(&all.weighted[c][lo..hi]);
+        }
+        set.omega.extend_from_slice(&all.omega[lo..hi]);
+    }
+    set
+}
+
 /// Mip 0's rest ring (no cells) at the full size of `level` for the texels `list`
 /// (indices into a cube of face `level.size`, face-major, row-major): the ridge
-/// check's tiles (`plan::charlie::ridge_texels`). Each texel is independent.
+/// check's tiles (`plan::charlie::failed_tiles`). Each texel is independent.
 #[must_use]
 pub fn ring_list(rest: &Cubemap, level: &CharlieLevel, list: &[u32]) -> Vec<[f32; 3]> {
     let size = level.size;
+    let walk = ring_rest_texels(rest);
     list.par_iter()
         .map(|&k| {
             let face = CubeFace::ALL[(k / (size * size)) as usize % 6];
             let (i, j) = (k % size, (k / size) % size);
             let d = cube_texel_direction(face, i, j, size).as_vec3().to_array();
-            ring_texel(rest, &[], level.ring_points, d)
+            ring_rest(&walk, rest.size, d)
         })
         .collect()
 }
@@ -247,6 +326,7 @@ pub fn ring_list(rest: &Cubemap, level: &CharlieLevel, list: &[u32]) -> Vec<[f32
 pub fn prefilter_charlie(
     pyramid: &SourcePyramid,
     sun: &SourceSet,
+    tree: &SparseTree,
     rest: &Cubemap,
     cells: &[RingCell],
     level: &CharlieLevel,
@@ -264,41 +344,85 @@ pub fn prefilter_charlie(
     } else {
         cells
     };
-    let points = if part == CharliePart::Sun {
-        0
+    // Mip 0: the rest walked (not for the sparse set's part alone), and the cells each
+    // output tile reaches.
+    let walk = (level.is_ring() && part != CharliePart::Sun).then(|| ring_rest_texels(rest));
+    let cell_runs = if level.is_ring() && !cells.is_empty() {
+        ring_cell_runs(cells, size)
     } else {
-        level.ring_points
-    };
-    let runs = if level.is_ring() || part == CharliePart::Sun {
         TileRuns::default()
+    };
+    // Mips >= 1: the lobes' runs of the pyramid, or for the sparse set's part alone its
+    // texels above some texel's horizon, per tile (of the sparse tree's set).
+    let sun_alone = !level.is_ring() && part == CharliePart::Sun;
+    let (runs, from) = if level.is_ring() {
+        (TileRuns::default(), pyramid.all())
+    } else if sun_alone {
+        (tree.above_horizon_runs(size), &tree.set)
     } else {
-        level.tile_runs(pyramid.sizes())
+        (level.tile_runs(pyramid.sizes()), pyramid.all())
     };
 
     let (t, per_side) = (TILE.min(size), tiles_per_side(size));
+    let direction = |k: u32| {
+        let face = CubeFace::ALL[(k / (size * size)) as usize];
+        let (i, j) = (k % size, (k / size) % size);
+        cube_texel_direction(face, i, j, size).as_vec3().to_array()
+    };
+    if !level.is_ring() {
+        // Per tile, its runs gathered once into one contiguous set, so that every texel
+        // of the tile sums full lanes (the runs are short; summed in place, each run's
+        // tail cost a third of the time). The same sums in the same order.
+        let mut texels = vec![[0.0f32; 3]; (6 * size * size) as usize];
+        let tiles: Vec<Vec<(u32, [f32; 3])>> = (0..6 * per_side * per_side)
+            .into_par_iter()
+            .map(|tile| {
+                let set = gather(from, runs.of_tile(tile as usize));
+                let whole = [[0, set.len() as u32]];
+                let (f, ti, tj) = (
+                    tile / (per_side * per_side),
+                    tile % per_side,
+                    (tile / per_side) % per_side,
+                );
+                let mut out = Vec::with_capacity((t * t) as usize);
+                for j in tj * t..(tj * t + t).min(size) {
+                    for i in ti * t..(ti * t + t).min(size) {
+                        let k = (f * size + j) * size + i;
+                        let d = direction(k);
+                        out.push((
+                            k,
+                            if sun_alone {
+                                sun_texel(&set, level, d)
+                            } else {
+                                charlie_texel(&set, &whole, sun, level, d)
+                            },
+                        ));
+                    }
+                }
+                out
+            })
+            .collect();
+        for (k, v) in tiles.into_iter().flatten() {
+            texels[k as usize] = v;
+        }
+        return Cubemap { size, texels };
+    }
     let texels = (0..6 * size * size)
         .into_par_iter()
         .map(|k| {
-            let f = k / (size * size);
-            let face = CubeFace::ALL[f as usize];
-            let (i, j) = (k % size, (k / size) % size);
-            let d = cube_texel_direction(face, i, j, size).as_vec3().to_array();
-            if level.is_ring() {
-                ring_texel(rest, cells, points, d)
-            } else {
-                let [a, b] = runs
-                    .tiles
-                    .get(((f * per_side + j / t) * per_side + i / t) as usize)
-                    .copied()
-                    .unwrap_or([0, 0]);
-                charlie_texel(
-                    pyramid.all(),
-                    &runs.runs[a as usize..b as usize],
-                    sun,
-                    level,
-                    d,
-                )
+            let d = direction(k);
+            let (f, i, j) = (k / (size * size), k % size, (k / size) % size);
+            let tile = ((f * per_side + j / t) * per_side + i / t) as usize;
+            let mut v = walk
+                .as_ref()
+                .map_or([0.0; 3], |w| ring_rest(w, rest.size, d));
+            if let Some(&[a, b]) = cell_runs.tiles.get(tile) {
+                let c = ring_cells_at(cells, &cell_runs.runs[a as usize..b as usize], d);
+                for ch in 0..3 {
+                    v[ch] += c[ch];
+                }
             }
+            v
         })
         .collect();
     Cubemap { size, texels }

@@ -5,7 +5,9 @@
 
 use crate::backend::gpu::specular::GpuSources;
 use crate::backend::gpu::GpuContext;
-use crate::plan::charlie::{CharlieLevel, CharliePart, RingCell};
+use crate::plan::charlie::{ring_cell_runs, ring_rest, CharlieLevel, CharliePart, RingCell};
+use crate::plan::fast::TileRuns;
+use crate::plan::sparse::SparseTree;
 use crate::texture::Cubemap;
 use crate::Result;
 
@@ -18,8 +20,10 @@ pub struct Params {
     pub size: u32,
     /// The face of this dispatch.
     pub face: u32,
-    /// Ring points (mip 0; 0 for its cells alone and for the lobes, which read their
-    /// runs).
+    /// Mip 0's texel list mode: the length of the list of texels in `tile_runs` (`face`
+    /// is then this dispatch's offset into it); 0 for a face. Mips >= 1: 1 where the runs
+    /// are of the sparse set (`src` is then the sparse tree's set, the sum a numerator
+    /// over the kernel's exact normalisation), else 0.
     pub count: u32,
     /// Texels of the sparse set (mips >= 1) or ring cells (mip 0).
     pub sun_count: u32,
@@ -27,25 +31,26 @@ pub struct Params {
     pub half_k: f32,
     /// 1 on mip 0's ring.
     pub ring: u32,
-    /// Face size of the ring's rest.
+    /// Face size of the ring's rest (`plan::charlie::ring_rest`); 0 for the cells alone.
     pub top_size: u32,
-    /// Output tiles per face side (mips >= 1); 0 for the sparse set's part alone
-    /// (`CharliePart::Sun`: no runs, the kernel's exact normalisation). Mip 0: 0 for a
-    /// face, or the length of the texel list in `tile_runs` (`face` is then this
-    /// dispatch's offset into it).
+    /// Output tiles per face side: of the lobes' tile runs (mips >= 1; 0 for the sparse
+    /// set's part alone, `CharliePart::Sun`: no runs, the kernel's exact normalisation),
+    /// or of the ring cells' runs per tile (mip 0, `plan::charlie::ring_cell_runs`).
     pub tiles_per_side: u32,
 }
 
 /// The resources of one Charlie pass that differ between the lobes and the ring.
 struct Pass<'a> {
-    /// The ring's rest, RGB + 1 (one dummy texel for the lobes).
+    /// The ring's rest, `plan::charlie::ring_rest` (one dummy texel for the lobes).
     top: Vec<[f32; 4]>,
     /// The ring cells, 6 x vec4 each (one dummy for the lobes).
     cells: Vec<[f32; 4]>,
-    /// The lobes' tile runs (one dummy for the ring).
+    /// The lobes' or the ring cells' tile runs, or the ring's texel list.
     tiles: Vec<[u32; 2]>,
-    /// The lobes' runs (one dummy for the ring).
+    /// Their runs (one dummy where there are none).
     runs: Vec<[u32; 2]>,
+    /// What the runs index: the pyramid, or the sparse tree's set.
+    src: &'a wgpu::Buffer,
     /// Per dispatch its params and output texels.
     dispatches: Vec<(Params, u32)>,
     sources: &'a GpuSources,
@@ -102,7 +107,7 @@ fn run(ctx: &GpuContext, pass: Pass<'_>) -> Result<Vec<[f32; 4]>> {
             &pipeline,
             &[
                 ubuf.as_entire_binding(),
-                pass.sources.all.as_entire_binding(),
+                pass.src.as_entire_binding(),
                 pass.sources.sun.as_entire_binding(),
                 top_buf.as_entire_binding(),
                 wgpu::BindingResource::Buffer(slice),
@@ -128,10 +133,15 @@ fn run(ctx: &GpuContext, pass: Pass<'_>) -> Result<Vec<[f32; 4]>> {
 ///
 /// # Errors
 /// [`crate::Error::Gpu`] if the device fails or a limit is exceeded.
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the CPU twin's inputs, and the device's context and resident sources"
+)]
 pub fn prefilter_charlie(
     ctx: &GpuContext,
     sources: &GpuSources,
     pyramid_sizes: &[u32],
+    tree: &SparseTree,
     rest: &Cubemap,
     cells: &[RingCell],
     level: &CharlieLevel,
@@ -139,30 +149,41 @@ pub fn prefilter_charlie(
 ) -> Result<Cubemap> {
     let ring = level.is_ring();
     let sun_only = part == CharliePart::Sun;
-    // Bindings may not be empty; what a pass does not read gets one dummy element.
-    let (tiles, runs) = if ring || sun_only {
-        (vec![[0u32; 2]], vec![[0u32; 2]])
+    let cells = if ring && part != CharliePart::Rest {
+        cells
     } else {
-        let r = level.tile_runs(pyramid_sizes);
+        &[][..]
+    };
+    // Bindings may not be empty; what a pass does not read gets one dummy element.
+    let nonempty = |r: TileRuns| {
+        let tiles = if r.tiles.is_empty() {
+            vec![[0u32; 2]]
+        } else {
+            r.tiles
+        };
         let runs = if r.runs.is_empty() {
             vec![[0u32; 2]]
         } else {
             r.runs
         };
-        (r.tiles, runs)
+        (tiles, runs)
     };
-    let top: Vec<[f32; 4]> = if ring && !sun_only {
-        rest.texels
-            .iter()
-            .map(|t| [t[0], t[1], t[2], 1.0])
-            .collect()
+    let (tiles, runs) = nonempty(if ring {
+        if cells.is_empty() {
+            TileRuns::default()
+        } else {
+            ring_cell_runs(cells, level.size)
+        }
+    } else if sun_only {
+        tree.above_horizon_runs(level.size)
+    } else {
+        level.tile_runs(pyramid_sizes)
+    });
+    let walk = ring && !sun_only;
+    let top: Vec<[f32; 4]> = if walk {
+        ring_rest(rest)
     } else {
         vec![[0.0; 4]]
-    };
-    let cells = if ring && part != CharliePart::Rest {
-        cells
-    } else {
-        &[][..]
     };
     // 6 x vec4 per cell (shaders/charlie.wgsl, `cells`).
     let mut cell_words: Vec<[f32; 4]> = cells
@@ -189,20 +210,16 @@ pub fn prefilter_charlie(
             let params = Params {
                 size,
                 face,
-                count: if ring && !sun_only {
-                    level.ring_points
-                } else {
-                    0
-                },
+                count: u32::from(!ring && sun_only),
                 sun_count: match (ring, part) {
                     (true, _) => cells.len() as u32,
-                    (false, CharliePart::Rest) => 0,
-                    (false, _) => sources.sun_count,
+                    (false, CharliePart::Whole) => sources.sun_count,
+                    (false, _) => 0,
                 },
                 half_k: level.half_k as f32,
                 ring: u32::from(ring),
-                top_size: rest.size,
-                tiles_per_side: if sun_only || ring {
+                top_size: if walk { rest.size } else { 0 },
+                tiles_per_side: if ring && cells.is_empty() {
                     0
                 } else {
                     crate::plan::fast::tiles_per_side(size)
@@ -218,6 +235,11 @@ pub fn prefilter_charlie(
             cells: cell_words,
             tiles,
             runs,
+            src: if !ring && sun_only {
+                &sources.sparse
+            } else {
+                &sources.all
+            },
             dispatches,
             sources,
         },
@@ -250,12 +272,12 @@ pub fn ring_list(
             let params = Params {
                 size: level.size,
                 face: c * LIST_CHUNK,
-                count: level.ring_points,
+                count: len,
                 sun_count: 0,
                 half_k: 0.0,
                 ring: 1,
                 top_size: rest.size,
-                tiles_per_side: len,
+                tiles_per_side: 0,
             };
             (params, (len - c * LIST_CHUNK).min(LIST_CHUNK))
         })
@@ -267,14 +289,11 @@ pub fn ring_list(
     let values = run(
         ctx,
         Pass {
-            top: rest
-                .texels
-                .iter()
-                .map(|t| [t[0], t[1], t[2], 1.0])
-                .collect(),
+            top: ring_rest(rest),
             cells: vec![[0.0; 4]],
             tiles,
             runs: vec![[0u32; 2]],
+            src: &sources.all,
             dispatches,
             sources,
         },

@@ -71,7 +71,7 @@ pub struct GpuSources {
     /// Its texel count.
     pub(super) sun_count: u32,
     /// The sparse tree's set (`plan::sparse::SparseTree::set`: texels and aggregates).
-    sparse: wgpu::Buffer,
+    pub(super) sparse: wgpu::Buffer,
     pipeline: wgpu::ComputePipeline,
 }
 
