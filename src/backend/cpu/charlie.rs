@@ -16,6 +16,7 @@ use crate::plan::fast::{tiles_per_side, TileRuns, TILE};
 use crate::plan::source::{SourcePyramid, SourceSet};
 use crate::plan::sparse::SparseTree;
 use crate::texture::Cubemap;
+use glam::Vec4;
 use rayon::prelude::*;
 
 /// Index into a [`Cubemap`] of face size `n` (face-major, row-major) of the texel that
@@ -202,21 +203,21 @@ pub fn ring_arc(t: [f32; 3], b: [f32; 3], cell: &RingCell) -> f32 {
 /// crosses, and the face's pieces weighted by 1 / |its larger coefficient| (derivation
 /// in `plan::charlie`).
 #[must_use]
-pub fn ring_rest(rest: &[[f32; 4]], n: u32, r: [f32; 3]) -> [f32; 3] {
+pub fn ring_rest(rest: &[Vec4], n: u32, r: [f32; 3]) -> [f32; 3] {
     let nf = n as f32;
     let nu = n as usize;
-    let mut acc = [0.0f32; 4];
+    let mut acc = Vec4::ZERO;
     for face in 0..6 {
         let [ro, ru, rv] = face_line(face, r);
-        // Step along a (columns) where |slope| = |ru / rv| <= 1, else along b (rows).
-        // The transposed copy (`plan::charlie::ring_rest`) for the walk along b.
+        // Step along a (columns) where |slope| = |ru / rv| <= 1, else along b (rows),
+        // in the transposed copy (`plan::charlie::ring_rest`).
         let (p, q, base) = if rv.abs() >= ru.abs() {
             (ru, rv, face * nu * nu)
         } else {
             (rv, ru, (6 + face) * nu * nu)
         };
-        // The line's distance from the face centre is |ro| / |(ru, rv)| >= |ro| / (2 |q|)
-        // ... > 1 / 2 sqrt 2 ... : beyond the half-diagonal sqrt 2 it misses the face.
+        // The line is |ro| / |(ru, rv)| >= |ro| / (sqrt 2 |q|) from the face centre: past
+        // the half-diagonal sqrt 2 (|ro| > 2 |q|) it misses the face.
         if ro.abs() > 2.0 * q.abs() {
             continue;
         }
@@ -235,33 +236,36 @@ pub fn ring_rest(rest: &[[f32; 4]], n: u32, r: [f32; 3]) -> [f32; 3] {
             continue;
         }
         let inv_m = if m != 0.0 { 1.0 / m } else { 0.0 };
-        // Two sums (the piece before and after the row boundary) so that consecutive
-        // columns do not wait on one another; no branch: where the column stays in one
-        // row, jl = jr and the split does not matter.
-        let (mut fl, mut fr) = ([0.0f32; 4], [0.0f32; 4]);
-        for i in (xs as u32)..(xe.ceil() as u32).min(n) {
-            let xl = (i as f32).max(xs);
-            let xr = ((i + 1) as f32).min(xe);
+        let texels = &rest[base..base + nu * nu];
+        // Column i's piece [xl, xr]: its part past the row boundary y = max(jl, jr)
+        // weights the texel there. No branch: where the column stays in one row, jl =
+        // jr and the split does not matter. Two sums, so that consecutive columns do not
+        // wait on one another.
+        // (i32 rows and columns: one conversion instruction each way.)
+        let top = n as i32 - 1;
+        let row = |y: f32| (y as i32).clamp(0, top);
+        let column = |i: i32, xl: f32, xr: f32, fl: &mut Vec4, fr: &mut Vec4| {
             let len = (xr - xl).max(0.0);
             let (yl, yr) = (y0 + m * xl, y0 + m * xr);
-            let jl = (yl.max(0.0) as u32).min(n - 1);
-            let jr = (yr.max(0.0) as u32).min(n - 1);
-            // The piece past the row boundary y = max(jl, jr), in columns.
+            let (jl, jr) = (row(yl), row(yr));
             let right = ((yr - jl.max(jr) as f32) * inv_m).clamp(0.0, len);
-            let at = base + i as usize;
-            let (tl, tr) = (rest[at + jl as usize * nu], rest[at + jr as usize * nu]);
-            for c in 0..4 {
-                fl[c] += (len - right) * tl[c];
-                fr[c] += right * tr[c];
-            }
+            *fl += (len - right) * texels[(jl * n as i32 + i) as usize];
+            *fr += right * texels[(jr * n as i32 + i) as usize];
+        };
+        let (first, last) = (xs as i32, (xe.ceil() as i32).min(top + 1) - 1);
+        let (mut fl, mut fr) = (Vec4::ZERO, Vec4::ZERO);
+        column(first, xs, ((first + 1) as f32).min(xe), &mut fl, &mut fr);
+        let mut x = (first + 1) as f32;
+        for i in first + 1..last {
+            column(i, x, x + 1.0, &mut fl, &mut fr);
+            x += 1.0;
         }
-        let f: [f32; 4] = std::array::from_fn(|c| fl[c] + fr[c]);
-        let s = 1.0 / q.abs();
-        for c in 0..4 {
-            acc[c] += s * f[c];
+        if last > first {
+            column(last, last as f32, xe, &mut fl, &mut fr);
         }
+        acc += (fl + fr) / q.abs();
     }
-    [0, 1, 2].map(|c| acc[c] / acc[3])
+    [acc.x / acc.w, acc.y / acc.w, acc.z / acc.w]
 }
 
 /// The sparse set's part of mip 0 at `r`: each ring cell's radiance times the circle's
@@ -286,6 +290,14 @@ pub fn ring_cells_at(cells: &[RingCell], runs: &[[u32; 2]], r: [f32; 3]) -> [f32
     out
 }
 
+/// `plan::charlie::ring_rest` of `rest` as SIMD lanes.
+fn walk_texels(rest: &Cubemap) -> Vec<Vec4> {
+    ring_rest_texels(rest)
+        .into_iter()
+        .map(Vec4::from_array)
+        .collect()
+}
+
 /// The texels of `runs` of `all`, in order, as one set (directions, radiance x solid
 /// angle and solid angle).
 fn gather(all: &SourceSet, runs: &[[u32; 2]]) -> SourceSet {
@@ -307,7 +319,7 @@ fn gather(all: &SourceSet, runs: &[[u32; 2]]) -> SourceSet {
 #[must_use]
 pub fn ring_list(rest: &Cubemap, level: &CharlieLevel, list: &[u32]) -> Vec<[f32; 3]> {
     let size = level.size;
-    let walk = ring_rest_texels(rest);
+    let walk = walk_texels(rest);
     list.par_iter()
         .map(|&k| {
             let face = CubeFace::ALL[(k / (size * size)) as usize % 6];
@@ -346,7 +358,7 @@ pub fn prefilter_charlie(
     };
     // Mip 0: the rest walked (not for the sparse set's part alone), and the cells each
     // output tile reaches.
-    let walk = (level.is_ring() && part != CharliePart::Sun).then(|| ring_rest_texels(rest));
+    let walk = (level.is_ring() && part != CharliePart::Sun).then(|| walk_texels(rest));
     let cell_runs = if level.is_ring() && !cells.is_empty() {
         ring_cell_runs(cells, size)
     } else {
