@@ -279,13 +279,7 @@ impl Backend {
             if part == CharliePart::Sun && src.sun.is_empty() && cells.is_empty() {
                 continue;
             }
-            // The ring's rest merged down to the face the pass reads (`ring_top`).
-            let mut merged = None;
-            while pass.is_ring() && merged.as_ref().unwrap_or(rest).size > pass.ring_top.max(1) {
-                merged = Some(merged.as_ref().unwrap_or(rest).downsample());
-            }
-            let cube =
-                self.charlie_pass(src, merged.as_ref().unwrap_or(rest), cells, &pass, part)?;
+            let cube = self.charlie_pass(src, rest, cells, &pass, part)?;
             let cube = if cube.size < level.size {
                 cube.upsample_smooth(level.size)
             } else {

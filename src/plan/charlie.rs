@@ -99,11 +99,6 @@ pub struct CharlieLevel {
     /// ([`CharlieLevel::tile_runs`]): mu above which K(mu) is below 1/10 of its peak,
     /// then below 1/100 (> 1: none).
     pub cap_mu: [f64; 2],
-    /// Mip 0: the face of the rest the ring reads (the chain's top face, or for the
-    /// rest's pass, `rest_size`: finer texels only move the circle's average within
-    /// what the upsample smooths over; measured, reading 2x finer there took the ring's
-    /// rel-RMSE from 0.26-0.47 % to 0.22-0.30 % at 2.7x the time).
-    pub ring_top: u32,
     /// The fraction of a texel's value its error may reach (the fast plan's
     /// tolerance): mip 0's check of its upsampled rest ([`failed_tiles`]).
     pub tolerance: f64,
@@ -162,13 +157,10 @@ impl CharlieLevel {
         if self.rest_size >= self.size {
             return vec![(self.clone(), CharliePart::Whole)];
         }
-        let mut coarse = CharlieLevel {
+        let coarse = CharlieLevel {
             size: self.rest_size,
             ..self.clone()
         };
-        if self.is_ring() {
-            coarse.ring_top = self.ring_top;
-        }
         vec![
             (coarse, CharliePart::Rest),
             (self.clone(), CharliePart::Sun),
@@ -383,7 +375,6 @@ impl CharliePlan {
                         source_level: 0,
                         half_k: 0.0,
                         cap_mu: [2.0; 2],
-                        ring_top: spec.levels[0].size,
                         tolerance,
                         rest_size: l.size.min(RING_REST_SIZE),
                     };
@@ -401,7 +392,6 @@ impl CharliePlan {
                     source_level: index.min(pyramid_levels.saturating_sub(1) as u32),
                     half_k: 0.5 / alpha,
                     cap_mu: [0.1, 0.01].map(|f| falls_to(0.5 / alpha, f)),
-                    ring_top: 0,
                     tolerance,
                     rest_size: (size / (TEXELS_PER_WIDTH as u32 / REST_TEXELS_PER_WIDTH))
                         .max(MIN_REST_SIZE)
@@ -676,7 +666,7 @@ mod tests {
         let spec = SpecularPlan::new(256, 16, RoughnessMapping::Linear).unwrap();
         let p = CharliePlan::new(&spec, 64, 4, 5e-3);
         assert_eq!(p.levels.len(), 5);
-        assert!(p.levels[0].is_ring() && p.levels[0].ring_top == 256);
+        assert!(p.levels[0].is_ring() && p.levels[0].rest_size == RING_REST_SIZE);
         let sizes: Vec<u32> = p.levels[1..].iter().map(|l| 64 >> l.source_level).collect();
         assert_eq!(sizes, [64, 32, 16, 16]);
         let (t, b) = frame([0.0, 0.0, 1.0]);
