@@ -55,8 +55,10 @@
 //! (a constant gives itself exactly). Against the exact ring (every crossing sorted,
 //! exact angles; `bench::charlie::exact_ring`) the only difference is w taken at the
 //! texel centre, whose first-order part cancels along the line. It replaced points
-//! uniform in angle, nearest texel, 2 per texel (14x the work per texel at face 256, and
-//! an error at every texel boundary the circle crosses).
+//! uniform in angle, nearest texel, 2 per texel, which erred at every texel boundary the
+//! circle crosses (`iblbake bench --charlie`, studio, face 128, where mip 0 is walked at
+//! every texel: rel-RMSE 0.20 % -> 0.003 %; face 256, default: 0.27 % -> 0.15 %, p99
+//! 1.09 % -> 0.52 %, 4.3 -> 1.6 s).
 
 use crate::math::direction::{cube_texel_direction, CubeFace};
 use crate::plan::fast::{quadtree_runs, Cut, TileRuns};
@@ -76,9 +78,10 @@ pub const REST_TEXELS_PER_WIDTH: u32 = 2;
 /// across the seams need it; below, at 8 or 16, p99 rose to 1.5 %).
 pub const MIN_REST_SIZE: u32 = 32;
 /// Mip 0: the largest face at which the rest's ring is walked before it is upsampled
-/// ([`CharlieLevel::passes`]). Measured against the exact ring (`iblbake bench
-/// --charlie`, faces 256 and 512, a real probe and a sun): rel-RMSE 0.2-0.5 % (p99
-/// <= 1.8 %) at 128; 0.7-1.4 % (p99 2-4 %) at 64.
+/// ([`CharlieLevel::passes`]; the walk's cells that disagree with the upsample are
+/// walked again at full size). Measured against the exact ring (`iblbake bench
+/// --charlie`, docs/bench/2026-12-25-2cpu-x86_64-charlie, three probes, default): mip 0
+/// rel-RMSE 0.09-0.26 %, p99 0.26-1.17 % at faces 256 and 512.
 pub const RING_REST_SIZE: u32 = 128;
 
 /// One mip of the Charlie cube.
