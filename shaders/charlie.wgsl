@@ -159,6 +159,13 @@ fn ring_rest(r: vec3<f32>) -> vec3<f32> {
     return acc.xyz / acc.w;
 }
 
+// The output tile (face, row, column order) of this face's texel x (row-major, face n).
+fn tile_of(x: u32, n: u32) -> u32 {
+    let t = min(TILE, n);
+    return (params.face * params.tiles_per_side + (x / n) / t) * params.tiles_per_side
+        + (x % n) / t;
+}
+
 fn kernel(mu: f32) -> f32 {
     if (mu <= 0.0) {
         return 0.0;
@@ -197,10 +204,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             }
             let t = normalize(cross(up, r));
             let b = cross(r, t);
-            let tt = min(TILE, n);
-            let tile = (params.face * params.tiles_per_side + (gid.x / n) / tt)
-                * params.tiles_per_side + (gid.x % n) / tt;
-            let tr = tile_runs[tile];
+            let tr = tile_runs[tile_of(gid.x, n)];
             for (var q = tr.x; q < tr.y; q = q + 1u) {
                 let run = runs[q];
                 for (var k = run.x; k < run.y; k = k + 1u) {
@@ -225,10 +229,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         den = TAU / ((params.half_k + 1.0) * (params.half_k + 2.0));
     }
     if (params.tiles_per_side > 0u) {
-        let t = min(TILE, n);
-        let tile = (params.face * params.tiles_per_side + (gid.x / n) / t)
-            * params.tiles_per_side + (gid.x % n) / t;
-        let tr = tile_runs[tile];
+        let tr = tile_runs[tile_of(gid.x, n)];
         for (var q = tr.x; q < tr.y; q = q + 1u) {
             let run = runs[q];
             for (var k = run.x; k < run.y; k = k + 1u) {

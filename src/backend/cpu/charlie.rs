@@ -298,21 +298,6 @@ fn walk_texels(rest: &Cubemap) -> Vec<Vec4> {
         .collect()
 }
 
-/// The texels of `runs` of `all`, in order, as one set (directions, radiance x solid
-/// angle and solid angle).
-fn gather(all: &SourceSet, runs: &[[u32; 2]]) -> SourceSet {
-    let mut set = SourceSet::default();
-    for &[lo, hi] in runs {
-        let (lo, hi) = (lo as usize, hi as usize);
-        for c in 0..3 {
-            set.dir[c].extend_from_slice(&all.dir[c][lo..hi]);
-            set.weighted[c].extend_from_slice(&all.weighted[c][lo..hi]);
-        }
-        set.omega.extend_from_slice(&all.omega[lo..hi]);
-    }
-    set
-}
-
 /// Mip 0's rest ring (no cells) at the full size of `level` for the texels `list`
 /// (indices into a cube of face `level.size`, face-major, row-major): the ridge
 /// check's tiles (`plan::charlie::failed_tiles`). Each texel is independent.
@@ -389,7 +374,7 @@ pub fn prefilter_charlie(
         let tiles: Vec<Vec<(u32, [f32; 3])>> = (0..6 * per_side * per_side)
             .into_par_iter()
             .map(|tile| {
-                let set = gather(from, runs.of_tile(tile as usize));
+                let set = super::specular::gather(from, runs.of_tile(tile as usize));
                 let whole = [[0, set.len() as u32]];
                 let (f, ti, tj) = (
                     tile / (per_side * per_side),

@@ -187,7 +187,7 @@ fn resolve(main: &Acc, sparse: &Acc, sparse_norm: f32) -> [f32; 3] {
 }
 
 /// The texels of `runs` of `set`, in run order, as one set.
-fn gather(set: &SourceSet, runs: &[[u32; 2]]) -> SourceSet {
+pub(super) fn gather(set: &SourceSet, runs: &[[u32; 2]]) -> SourceSet {
     let mut out = SourceSet::default();
     for &[lo, hi] in runs {
         let (lo, hi) = (lo as usize, hi as usize);
