@@ -294,7 +294,7 @@ pub fn face_line(face: usize, r: [f32; 3]) -> [f32; 3] {
 /// 1e-6). Tested first per block of 4 x 4 tiles, then per tile from the block's list.
 #[must_use]
 pub fn ring_cell_runs(cells: &[RingCell], size: u32) -> TileRuns {
-    use crate::plan::tiles::{collect_runs, tile_cone, tiles_per_side};
+    use crate::plan::tiles::{collect_runs, push_run, tile_cone, tiles_per_side};
     use rayon::prelude::*;
     let per_side = tiles_per_side(size);
     let reach: Vec<(glam::DVec3, f64)> = cells
@@ -336,10 +336,7 @@ pub fn ring_cell_runs(cells: &[RingCell], size: u32) -> TileRuns {
                 if !keeps(centre, radius, k as usize) {
                     continue;
                 }
-                match runs.last_mut() {
-                    Some(run) if run[1] == k => run[1] = k + 1,
-                    _ => runs.push([k, k + 1]),
-                }
+                push_run(&mut runs, k, k + 1);
             }
             runs
         })

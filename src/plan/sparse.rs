@@ -25,7 +25,9 @@ use crate::math::direction::{direction_to_cube_texel, CubeFace};
 pub use crate::plan::bound::{aggregate_error, kernel_over_peak, peak_error};
 use crate::plan::bound::{ErrorTable, HORIZON_MARGIN};
 use crate::plan::source::SourceSet;
-use crate::plan::tiles::{collect_runs, source_index, tile_cone, tiles_per_side, TileRuns};
+use crate::plan::tiles::{
+    collect_runs, push_run, source_index, tile_cone, tiles_per_side, TileRuns,
+};
 use crate::texture::equirect::LUMINANCE;
 use glam::DVec3;
 use rayon::prelude::*;
@@ -207,10 +209,7 @@ impl SparseTree {
             .map(|k| {
                 let (_, centre, tile_radius) = tile_cone(k, size);
                 let mut runs: Vec<[u32; 2]> = Vec::new();
-                let mut push = |lo: u32, hi: u32| match runs.last_mut() {
-                    Some(r) if r[1] == lo => r[1] = hi,
-                    _ => runs.push([lo, hi]),
-                };
+                let mut push = |lo: u32, hi: u32| push_run(&mut runs, lo, hi);
                 let mut stack: Vec<u32> = (self.roots[0]..self.roots[1]).rev().collect();
                 while let Some(i) = stack.pop() {
                     let nd = &self.nodes[i as usize];
@@ -257,38 +256,12 @@ impl SparseTree {
     /// no aggregates) that are above the horizon of some texel of the tile, for a cube of
     /// face `size`: a cell whose every texel is more than 90 deg from every texel of the
     /// tile is left out (a kernel that is 0 for R.l <= 0, the Charlie lobe's, sums it as
-    /// 0 there), the rest kept texel by texel. Exact: the sums lose only zeros.
+    /// 0 there), the rest kept texel by texel. Exact: the sums lose only zeros. It is
+    /// [`SparseTree::tile_runs`] at tolerance 0, which takes no aggregate (its lobe, here
+    /// the clamped cosine's, then only sizes an error table it never reads).
     #[must_use]
     pub fn above_horizon_runs(&self, size: u32) -> TileRuns {
-        let per_side = tiles_per_side(size);
-        let per_tile: Vec<Vec<[u32; 2]>> = (0..6 * per_side * per_side)
-            .into_par_iter()
-            .map(|k| {
-                let (_, centre, tile_radius) = tile_cone(k, size);
-                let mut runs: Vec<[u32; 2]> = Vec::new();
-                let mut stack: Vec<u32> = (self.roots[0]..self.roots[1]).rev().collect();
-                while let Some(i) = stack.pop() {
-                    let nd = &self.nodes[i as usize];
-                    let d = angle(centre, nd.dir);
-                    if d - tile_radius - nd.radius >= FRAC_PI_2 + HORIZON_MARGIN {
-                        continue;
-                    }
-                    let [c0, c1] = nd.children;
-                    let whole = d + tile_radius + nd.radius < FRAC_PI_2;
-                    if whole || c1 == c0 {
-                        let [lo, hi] = nd.texels;
-                        match runs.last_mut() {
-                            Some(r) if r[1] == lo => r[1] = hi,
-                            _ => runs.push([lo, hi]),
-                        }
-                    } else {
-                        stack.extend((c0..c1).rev());
-                    }
-                }
-                runs
-            })
-            .collect();
-        collect_runs(per_tile)
+        self.tile_runs(size, 1.0, 0.0, 0.0)
     }
 }
 

@@ -98,6 +98,14 @@ pub fn tile_cone(k: u32, size: u32) -> (CubeFace, DVec3, f64) {
     (face, centre, radius)
 }
 
+/// Appends the run `[lo, hi)` to `runs`, extending the last run where it ends at `lo`.
+pub fn push_run(runs: &mut Vec<[u32; 2]>, lo: u32, hi: u32) {
+    match runs.last_mut() {
+        Some(r) if r[1] == lo => r[1] = hi,
+        _ => runs.push([lo, hi]),
+    }
+}
+
 /// Assembles per-tile runs (tile order) into [`TileRuns`].
 #[must_use]
 pub fn collect_runs(per_tile: Vec<Vec<[u32; 2]>>) -> TileRuns {
@@ -174,10 +182,7 @@ where
                     _ => {}
                 }
                 let g = offsets[l] + i;
-                match runs.last_mut() {
-                    Some(r) if r[1] == g => r[1] = g + 1,
-                    _ => runs.push([g, g + 1]),
-                }
+                push_run(&mut runs, g, g + 1);
             }
             runs
         })

@@ -19,34 +19,6 @@ use crate::texture::Cubemap;
 use glam::Vec4;
 use rayon::prelude::*;
 
-/// Index into a [`Cubemap`] of face size `n` (face-major, row-major) of the texel that
-/// `d` falls in (the Vulkan face-selection rule of `math::direction::direction_to_cube`,
-/// in f32 as the WGSL kernel does it).
-#[must_use]
-pub fn lookup_index(d: [f32; 3], n: u32) -> usize {
-    let (ax, ay, az) = (d[0].abs(), d[1].abs(), d[2].abs());
-    let (face, sc, tc, ma) = if ax >= ay && ax >= az {
-        if d[0] >= 0.0 {
-            (0, -d[2], -d[1], ax)
-        } else {
-            (1, d[2], -d[1], ax)
-        }
-    } else if ay >= az {
-        if d[1] >= 0.0 {
-            (2, d[0], d[2], ay)
-        } else {
-            (3, d[0], -d[2], ay)
-        }
-    } else if d[2] >= 0.0 {
-        (4, d[0], -d[1], az)
-    } else {
-        (5, -d[0], -d[1], az)
-    };
-    let nf = n as f32;
-    let idx = |c: f32| (((c / ma + 1.0) * 0.5 * nf).floor().max(0.0) as u32).min(n - 1);
-    ((face * n + idx(tc)) * n + idx(sc)) as usize
-}
-
 /// Lanes of the lobes' sums: each lane accumulates its own partial sums (in a fixed
 /// order, so the result does not depend on the thread count), which lets the loop
 /// vectorise; the lanes are added at the end.
@@ -126,34 +98,20 @@ fn chunk(
     }
 }
 
-/// One texel of a mip >= 1: the kernel-weighted mean over its tile's `runs` of the
-/// pyramid's concatenated texels `all` (`CharlieLevel::tile_runs`), the sparse set
-/// added to the numerator; with no runs (`CharliePart::Sun`) the denominator is the
-/// kernel's exact normalisation.
+/// One texel of a mip >= 1: the kernel-weighted mean over `set` (its tile's runs of the
+/// pyramid, `CharlieLevel::tile_runs`, gathered), the sparse set `sun` added to the
+/// numerator.
 #[must_use]
 pub fn charlie_texel(
-    all: &SourceSet,
-    runs: &[[u32; 2]],
+    set: &SourceSet,
     sun: &SourceSet,
     level: &CharlieLevel,
     r: [f32; 3],
 ) -> [f32; 3] {
-    if runs.is_empty() {
-        return sun_texel(sun, level, r);
-    }
     let half_k = level.half_k as f32;
     let mut num = [[0.0f32; LANES]; 3];
     let mut den = [0.0f32; LANES];
-    for &[lo, hi] in runs {
-        accumulate(
-            all,
-            (lo as usize, hi as usize),
-            r,
-            half_k,
-            &mut num,
-            Some(&mut den),
-        );
-    }
+    accumulate(set, (0, set.len()), r, half_k, &mut num, Some(&mut den));
     accumulate(sun, (0, sun.len()), r, half_k, &mut num, None);
     let den: f32 = den.iter().sum();
     num.map(|lanes| lanes.iter().sum::<f32>() / den)
@@ -375,7 +333,6 @@ pub fn prefilter_charlie(
             .into_par_iter()
             .map(|tile| {
                 let set = super::specular::gather(from, runs.of_tile(tile as usize));
-                let whole = [[0, set.len() as u32]];
                 let (f, ti, tj) = (
                     tile / (per_side * per_side),
                     tile % per_side,
@@ -391,7 +348,7 @@ pub fn prefilter_charlie(
                             if sun_alone {
                                 sun_texel(&set, level, d)
                             } else {
-                                charlie_texel(&set, &whole, sun, level, d)
+                                charlie_texel(&set, sun, level, d)
                             },
                         ));
                     }
