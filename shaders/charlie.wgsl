@@ -40,7 +40,8 @@ struct Texel {
 @group(0) @binding(1) var<storage, read> src: array<Texel>;
 @group(0) @binding(2) var<storage, read> sun: array<Texel>;
 // The rest (the probe without the sparse set at the chain's top face), face-major,
-// row-major, as plan::charlie::ring_rest weights it: (RGB w, w), then transposed (mip 0).
+// row-major, as plan::charlie::ring_rest weights it, (RGB w, w), and sums it along each
+// row (n + 1 prefix sums a row); then transposed (mip 0).
 @group(0) @binding(3) var<storage, read> top: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read_write> out_face: array<vec4<f32>>;
 // Mip 0's ring cells (plan::charlie::RingCell), 6 per cell: (centre, reach_sin), the
@@ -99,6 +100,21 @@ fn face_line(face: u32, r: vec3<f32>) -> vec3<f32> {
     }
 }
 
+// The row (0..n - 1) at row coordinate y.
+fn row_of(y: f32, n: u32) -> i32 {
+    return clamp(i32(y), 0, i32(n) - 1);
+}
+
+// Row j's antiderivative at x in [0, n] of the rest's face at `base`
+// (plan::charlie::ring_rest: n + 1 prefix sums per row), linearly interpolated.
+fn antiderivative(base: u32, j: i32, x: f32) -> vec4<f32> {
+    let n = params.top_size;
+    let i = clamp(i32(x), 0, i32(n) - 1);
+    let at = base + u32(j) * (n + 1u) + u32(i);
+    let lo = top[at];
+    return lo + (top[at + 1u] - lo) * (x - f32(i));
+}
+
 // backend::cpu::charlie::ring_rest: the rest's mean along the circle perpendicular to r,
 // each face's line walked column by column along the axis it is at most 45 deg to.
 fn ring_rest(r: vec3<f32>) -> vec3<f32> {
@@ -110,12 +126,12 @@ fn ring_rest(r: vec3<f32>) -> vec3<f32> {
         let ro = l.x;
         var p = l.y;
         var q = l.z;
-        var base = face * n * n;
+        var base = face * n * (n + 1u);
         if (abs(l.z) < abs(l.y)) {
             // The transposed copy (plan::charlie::ring_rest) for the walk along b.
             p = l.z;
             q = l.y;
-            base = (6u + face) * n * n;
+            base = (6u + face) * n * (n + 1u);
         }
         if (abs(ro) > 2.0 * abs(q)) {
             continue;
@@ -135,25 +151,32 @@ fn ring_rest(r: vec3<f32>) -> vec3<f32> {
         if (xs >= xe) {
             continue;
         }
-        var inv_m = 0.0;
-        if (m != 0.0) {
-            inv_m = 1.0 / m;
-        }
+        // Row by row: between two row crossings the line lies in one row, whose integral
+        // there is the difference of its antiderivative (the prefix sums interpolated).
+        let js = row_of(y0 + m * xs, n);
+        let je = row_of(y0 + m * xe, n);
         var f = vec4<f32>(0.0);
-        let i1 = min(u32(ceil(xe)), n);
-        for (var i = u32(xs); i < i1; i = i + 1u) {
-            let xl = max(f32(i), xs);
-            let xr = min(f32(i + 1u), xe);
-            let len = max(xr - xl, 0.0);
-            let yl = y0 + m * xl;
-            let yr = y0 + m * xr;
-            let jl = min(u32(max(yl, 0.0)), n - 1u);
-            let jr = min(u32(max(yr, 0.0)), n - 1u);
-            // Where the column stays in one row, jl = jr and the split does not matter.
-            let right = clamp((yr - f32(max(jl, jr))) * inv_m, 0.0, len);
-            let at = base + i;
-            f = f + (len - right) * top[at + jl * n] + right * top[at + jr * n];
+        var j = js;
+        var xa = xs;
+        if (js != je) {
+            var step = -1;
+            var edge = 0;
+            if (je > js) {
+                step = 1;
+                edge = 1;
+            }
+            let inv_m = 1.0 / m;
+            loop {
+                if (j == je) {
+                    break;
+                }
+                let xb = clamp((f32(j + edge) - y0) * inv_m, xa, xe);
+                f = f + antiderivative(base, j, xb) - antiderivative(base, j, xa);
+                j = j + step;
+                xa = xb;
+            }
         }
+        f = f + antiderivative(base, j, xe) - antiderivative(base, j, xa);
         acc = acc + (1.0 / abs(q)) * f;
     }
     return acc.xyz / acc.w;

@@ -44,9 +44,13 @@
 //!
 //! The walk: a great circle is a straight line on every cube face it crosses (the face is
 //! a gnomonic projection), so on each face the circle perpendicular to R is the line
-//! R.o + a R.u + b R.v = 0 of the face coordinates (a, b), walked column by column along
-//! the axis it is at most 45 deg to; each column's piece is split exactly between the at
-//! most two texels it crosses. Along the line at distance P from the face centre, the
+//! R.o + a R.u + b R.v = 0 of the face coordinates (a, b), taken along the axis it is at
+//! most 45 deg to; its integral over the face's piecewise-constant texels is exact (each
+//! column's piece split between the at most two texels it crosses). It is walked row by
+//! row, not column by column: between two row crossings the line lies in one row, where
+//! its integral is the difference of the row's antiderivative at the ends ([`ring_rest`]
+//! holds each row's prefix sums), so a face costs one step per row crossed (at most one
+//! per column; studio, face 256, mip 0: 1.05 -> 0.74 s). Along the line at distance P from the face centre, the
 //! circle's angle is d(theta) = sqrt(1 + P^2) ds / (1 + a^2 + b^2), and with ds =
 //! sqrt(1 + m^2) da (m the slope) and R, o, u, v unit and orthonormal, sqrt(1 + P^2)
 //! sqrt(1 + m^2) = 1 / |R.v| (or |R.u|, the larger): so each face's pieces are weighted
@@ -243,28 +247,39 @@ pub fn ring_cells(top: &Cubemap, rest: &Cubemap) -> Vec<RingCell> {
 
 /// The rest as mip 0's walk reads it (module doc): per texel of `rest`, its radiance
 /// times w and w, w = 1 / (1 + a^2 + b^2) at the texel centre (the circle's angle per
-/// unit of line length, up to each face's constant); the six faces face-major,
-/// row-major, then the six again transposed (column-major), so that a walk along
-/// either axis reads consecutive texels.
+/// unit of line length, up to each face's constant), summed along each row from its
+/// start: row j of a face holds the n + 1 prefix sums P_j(0) = 0, P_j(i + 1) = P_j(i) +
+/// T_j(i) (f64, stored f32), so that the line's integral over columns x0..x1 of one row is
+/// F_j(x1) - F_j(x0), F_j the prefix linearly interpolated (the exact antiderivative of the
+/// row's piecewise-constant texels). The six faces face-major, then the six again
+/// transposed (rows along b), so that a walk along either axis reads rows.
 #[must_use]
 pub fn ring_rest(rest: &Cubemap) -> Vec<[f32; 4]> {
     let n = rest.size as usize;
     let coord = |k: usize| 2.0 * (k as f64 + 0.5) / n as f64 - 1.0;
-    let at = |f: usize, i: usize, j: usize| {
-        let t = rest.texels[(f * n + j) * n + i];
+    let texel = |f: usize, i: usize, j: usize| -> [f64; 4] {
+        let t = rest.texels[(f * n + j) * n + i].map(f64::from);
         let (a, b) = (coord(i), coord(j));
-        let w = (1.0 / (1.0 + a * a + b * b)) as f32;
+        let w = 1.0 / (1.0 + a * a + b * b);
         [t[0] * w, t[1] * w, t[2] * w, w]
     };
-    let mut out = Vec::with_capacity(12 * n * n);
-    for f in 0..6 {
-        for j in 0..n {
-            out.extend((0..n).map(|i| at(f, i, j)));
-        }
-    }
-    for f in 0..6 {
-        for i in 0..n {
-            out.extend((0..n).map(|j| at(f, i, j)));
+    let mut out = Vec::with_capacity(12 * n * (n + 1));
+    // Row k of face f: along a (texel (x, k)), then in the copy along b (texel (k, x)).
+    for (f, along_b) in (0..6).map(|f| (f, false)).chain((0..6).map(|f| (f, true))) {
+        for k in 0..n {
+            let mut sum = [0.0f64; 4];
+            out.push([0.0; 4]);
+            for x in 0..n {
+                let t = if along_b {
+                    texel(f, k, x)
+                } else {
+                    texel(f, x, k)
+                };
+                for c in 0..4 {
+                    sum[c] += t[c];
+                }
+                out.push(sum.map(|v| v as f32));
+            }
         }
     }
     out

@@ -155,24 +155,26 @@ pub fn ring_arc(t: [f32; 3], b: [f32; 3], cell: &RingCell) -> f32 {
 }
 
 /// The rest's mean along the great circle perpendicular to `r`: `rest` is
-/// `plan::charlie::ring_rest` of a cube of face `n`; on each face the circle's line
-/// (`plan::charlie::face_line`) is walked column by column along the axis it is at most
-/// 45 deg to, each column's piece split exactly between the (at most two) texels it
-/// crosses, and the face's pieces weighted by 1 / |its larger coefficient| (derivation
-/// in `plan::charlie`).
+/// `plan::charlie::ring_rest` of a cube of face `n` (each row's prefix sums); on each face
+/// the circle's line (`plan::charlie::face_line`) is taken along the axis it is at most
+/// 45 deg to, row by row: between two row crossings it lies in one row, where its
+/// integral is the difference of the row's antiderivative at the crossings (exactly the
+/// texels' pieces, each column split between the at most two rows it crosses), and the
+/// face's integral is weighted by 1 / |its larger coefficient| (derivation in
+/// `plan::charlie`). The cost is one step per row crossed, at most one per column.
 #[must_use]
 pub fn ring_rest(rest: &[Vec4], n: u32, r: [f32; 3]) -> [f32; 3] {
     let nf = n as f32;
-    let nu = n as usize;
+    let (nu, stride) = (n as usize, n as usize + 1);
     let mut acc = Vec4::ZERO;
     for face in 0..6 {
         let [ro, ru, rv] = face_line(face, r);
-        // Step along a (columns) where |slope| = |ru / rv| <= 1, else along b (rows),
-        // in the transposed copy (`plan::charlie::ring_rest`).
+        // Along a (rows of constant b) where |slope| = |ru / rv| <= 1, else along b, in
+        // the transposed copy (`plan::charlie::ring_rest`).
         let (p, q, base) = if rv.abs() >= ru.abs() {
-            (ru, rv, face * nu * nu)
+            (ru, rv, face * nu * stride)
         } else {
-            (rv, ru, (6 + face) * nu * nu)
+            (rv, ru, (6 + face) * nu * stride)
         };
         // The line is |ro| / |(ru, rv)| >= |ro| / (sqrt 2 |q|) from the face centre: past
         // the half-diagonal sqrt 2 (|ro| > 2 |q|) it misses the face.
@@ -180,7 +182,7 @@ pub fn ring_rest(rest: &[Vec4], n: u32, r: [f32; 3]) -> [f32; 3] {
             continue;
         }
         let m = -p / q;
-        // Minor texel coordinate y (0..n) at major coordinate x: y0 + m x.
+        // Row coordinate y (0..n) at column coordinate x: y0 + m x.
         let y0 = 0.5 * nf * (1.0 - (ro - p) / q);
         let (mut xs, mut xe) = (0.0f32, nf);
         if m != 0.0 {
@@ -193,35 +195,32 @@ pub fn ring_rest(rest: &[Vec4], n: u32, r: [f32; 3]) -> [f32; 3] {
         if xs >= xe {
             continue;
         }
-        let inv_m = if m != 0.0 { 1.0 / m } else { 0.0 };
-        let texels = &rest[base..base + nu * nu];
-        // Column i's piece [xl, xr]: its part past the row boundary y = max(jl, jr)
-        // weights the texel there. No branch: where the column stays in one row, jl =
-        // jr and the split does not matter. Two sums, so that consecutive columns do not
-        // wait on one another.
+        let prefix = &rest[base..base + nu * stride];
         // (i32 rows and columns: one conversion instruction each way.)
         let top = n as i32 - 1;
         let row = |y: f32| (y as i32).clamp(0, top);
-        let column = |i: i32, xl: f32, xr: f32, fl: &mut Vec4, fr: &mut Vec4| {
-            let len = (xr - xl).max(0.0);
-            let (yl, yr) = (y0 + m * xl, y0 + m * xr);
-            let (jl, jr) = (row(yl), row(yr));
-            let right = ((yr - jl.max(jr) as f32) * inv_m).clamp(0.0, len);
-            *fl += (len - right) * texels[(jl * n as i32 + i) as usize];
-            *fr += right * texels[(jr * n as i32 + i) as usize];
+        // Row j's antiderivative at x in [0, n]: its prefix sums linearly interpolated.
+        let antiderivative = |j: i32, x: f32| {
+            let i = (x as i32).clamp(0, top);
+            let at = j as usize * stride + i as usize;
+            let (lo, hi) = (prefix[at], prefix[at + 1]);
+            lo + (hi - lo) * (x - i as f32)
         };
-        let (first, last) = (xs as i32, (xe.ceil() as i32).min(top + 1) - 1);
-        let (mut fl, mut fr) = (Vec4::ZERO, Vec4::ZERO);
-        column(first, xs, ((first + 1) as f32).min(xe), &mut fl, &mut fr);
-        let mut x = (first + 1) as f32;
-        for i in first + 1..last {
-            column(i, x, x + 1.0, &mut fl, &mut fr);
-            x += 1.0;
+        let (js, je) = (row(y0 + m * xs), row(y0 + m * xe));
+        let mut sum = Vec4::ZERO;
+        let (mut j, mut xa) = (js, xs);
+        if js != je {
+            let (step, edge) = if je > js { (1, 1) } else { (-1, 0) };
+            let inv_m = 1.0 / m;
+            while j != je {
+                // The crossing into the next row: y = j + 1 going up, y = j going down.
+                let xb = (((j + edge) as f32 - y0) * inv_m).clamp(xa, xe);
+                sum += antiderivative(j, xb) - antiderivative(j, xa);
+                (j, xa) = (j + step, xb);
+            }
         }
-        if last > first {
-            column(last, last as f32, xe, &mut fl, &mut fr);
-        }
-        acc += (fl + fr) / q.abs();
+        sum += antiderivative(j, xe) - antiderivative(j, xa);
+        acc += sum / q.abs();
     }
     [acc.x / acc.w, acc.y / acc.w, acc.z / acc.w]
 }
