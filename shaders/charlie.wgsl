@@ -245,7 +245,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var num = vec3<f32>(0.0);
     var den = 0.0;
     // The sparse set's part alone (count = 1: the runs are of the sparse tree's set,
-    // plan::sparse::SparseTree::above_horizon_runs) over the kernel's exact
+    // texels and cluster aggregates, plan::charlie::CharlieLevel::sun_runs) over the kernel's exact
     // normalisation, plan::charlie::kernel_norm: 2 pi / ((h + 1)(h + 2)).
     let sun_alone = params.count == 1u;
     if (sun_alone) {

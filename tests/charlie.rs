@@ -36,6 +36,7 @@ fn charlie_products(probe: &Equirect, face: u32, backend: &Backend) -> Vec<Cubem
         pyramid.sizes()[0],
         pyramid.sizes().len(),
         fast.tolerance,
+        fast.aggregate,
     );
     charlie
         .levels
@@ -147,7 +148,7 @@ fn check_sampled_at_256(probe: &Equirect, backend: &Backend, what: &str) {
     let face = 256;
     let plan = SpecularPlan::new(face, 8, RoughnessMapping::Linear).unwrap();
     let got = charlie_products(probe, face, backend);
-    let charlie = CharliePlan::new(&plan, 128, 5, 5e-3);
+    let charlie = CharliePlan::new(&plan, 128, 5, 5e-3, 1e-3);
     assert!(
         charlie.levels[0].rest_size < face && charlie.levels[1].rest_size < charlie.levels[1].size,
         "face 256 no longer splits mips 0 and 1: the test would not see the split"

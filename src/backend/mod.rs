@@ -361,7 +361,7 @@ impl Backend {
             Backend::Gpu(ctx) => gpu::charlie::prefilter_charlie(
                 ctx,
                 src.resident()?,
-                src.pyramid.sizes(),
+                src.pyramid,
                 src.sparse,
                 rest,
                 cells,

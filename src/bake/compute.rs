@@ -202,6 +202,7 @@ pub fn compute<'a>(
                     sizes[0],
                     sizes.len(),
                     fast.tolerance,
+                    fast.aggregate,
                 );
                 let charlie = charlie_chain(settings, clock, &mut |m| {
                     backend.charlie_level(&sources, &rest, &cells, &plan.levels[m])

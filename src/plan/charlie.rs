@@ -66,6 +66,7 @@
 
 use crate::math::direction::{cube_texel_direction, CubeFace};
 use crate::plan::fast::{quadtree_runs, Cut, TileRuns};
+use crate::plan::sparse::{Lobe, SparseTree};
 use crate::plan::specular::SpecularPlan;
 use crate::texture::Cubemap;
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -109,6 +110,10 @@ pub struct CharlieLevel {
     /// The fraction of a texel's value its error may reach (the fast plan's
     /// tolerance): mip 0's check of its upsampled rest ([`failed_tiles`]).
     pub tolerance: f64,
+    /// The sparse clusters' tolerance (the fast plan's `FastKnobs::aggregate`): the
+    /// sparse set's part of mips >= 1 sums a cluster as one term where its bound for
+    /// this mip's kernel allows ([`CharlieLevel::sun_runs`]).
+    pub aggregate: f64,
     /// The face size at which the rest's part is summed ([`CharlieLevel::passes`]):
     /// mips >= 1 at [`REST_TEXELS_PER_WIDTH`] (at least [`MIN_REST_SIZE`]), mip 0 at
     /// most [`RING_REST_SIZE`]; never above `size`.
@@ -151,7 +156,8 @@ impl CharlieLevel {
     /// convolved with K (mips >= 1; the plan's source level puts 4 texels across the
     /// kernel's width), a smooth function of R, so summing it at every output texel
     /// only resamples it (measured 0.01-0.06 % rel-RMSE); the sparse set's part follows
-    /// K itself, kink at the horizon included, and stays exact per texel. Mip 0's rest
+    /// K itself, kink at the horizon included, and stays per texel (the sparse tree's cut,
+    /// [`CharlieLevel::sun_runs`]: clusters as one term only where the bound allows). Mip 0's rest
     /// averaged along a great circle is smooth only where the rest has no compact
     /// features (a feature puts a ridge as narrow as itself into the ring), so the
     /// backend then walks one texel per output tile at full size ([`check_texels`]) and
@@ -369,13 +375,15 @@ pub struct CharliePlan {
 impl CharliePlan {
     /// The plan of the chain `spec` (same sizes and roughness mapping) over a source
     /// pyramid of `pyramid_levels` levels whose top face is `pyramid_top` (then halving),
-    /// held to `tolerance` ([`CharlieLevel::tolerance`]).
+    /// held to `tolerance` ([`CharlieLevel::tolerance`]), its sparse clusters to
+    /// `aggregate` ([`CharlieLevel::aggregate`]).
     #[must_use]
     pub fn new(
         spec: &SpecularPlan,
         pyramid_top: u32,
         pyramid_levels: usize,
         tolerance: f64,
+        aggregate: f64,
     ) -> Self {
         let levels = spec
             .levels
@@ -391,6 +399,7 @@ impl CharliePlan {
                         half_k: 0.0,
                         cap_mu: [2.0; 2],
                         tolerance,
+                        aggregate,
                         rest_size: l.size.min(RING_REST_SIZE),
                     };
                 }
@@ -408,6 +417,7 @@ impl CharliePlan {
                     half_k: 0.5 / alpha,
                     cap_mu: [0.1, 0.01].map(|f| falls_to(0.5 / alpha, f)),
                     tolerance,
+                    aggregate,
                     rest_size: (size / (TEXELS_PER_WIDTH as u32 / REST_TEXELS_PER_WIDTH))
                         .max(MIN_REST_SIZE)
                         .min(l.size),
@@ -517,6 +527,22 @@ impl CharlieLevel {
     /// brute force over every texel).
     #[must_use]
     pub fn tile_runs(&self, sizes: &[u32]) -> TileRuns {
+        self.pyramid_runs(sizes)
+    }
+
+    /// Per output tile of a mip >= 1, the runs of the sparse tree's set (texels and
+    /// cluster aggregates) its sparse part sums ([`CharliePart::Sun`]): the tree's cut
+    /// for this mip's kernel (`Lobe::Charlie`) at [`CharlieLevel::aggregate`], held near
+    /// the horizon to `floor` (`SourcePyramid::floor_luminance`); a cluster below every
+    /// texel's horizon is dropped. The kernel's ring-shaped peak and its kink at the
+    /// horizon keep the texels themselves there; a cluster well inside the cap, or small
+    /// against the lobe's width, is one term.
+    #[must_use]
+    pub fn sun_runs(&self, tree: &SparseTree, floor: f64) -> TileRuns {
+        tree.tile_runs(self.size, Lobe::Charlie(self.half_k), self.aggregate, floor)
+    }
+
+    fn pyramid_runs(&self, sizes: &[u32]) -> TileRuns {
         let kb = self.source_level as usize;
         let kc = sizes.len() - 1;
         let theta_cap = self.cap_mu.map(|m| if m < 1.0 { m.acos() } else { -1.0 });
@@ -614,7 +640,7 @@ mod tests {
         use crate::plan::fast::{level_offsets, source_index, tiles_per_side};
         let spec = SpecularPlan::new(256, 16, RoughnessMapping::Linear).unwrap();
         let sizes = [64u32, 32, 16, 8];
-        let p = CharliePlan::new(&spec, 64, sizes.len(), 5e-3);
+        let p = CharliePlan::new(&spec, 64, sizes.len(), 5e-3, 1e-3);
         let offsets = level_offsets(&sizes);
         let mut evaluations = [0u64; 2];
         for level in &p.levels[1..] {
@@ -679,7 +705,7 @@ mod tests {
     #[test]
     fn plan_follows_the_chain_and_its_levels_resolve_the_kernel() {
         let spec = SpecularPlan::new(256, 16, RoughnessMapping::Linear).unwrap();
-        let p = CharliePlan::new(&spec, 64, 4, 5e-3);
+        let p = CharliePlan::new(&spec, 64, 4, 5e-3, 1e-3);
         assert_eq!(p.levels.len(), 5);
         assert!(p.levels[0].is_ring() && p.levels[0].rest_size == RING_REST_SIZE);
         let sizes: Vec<u32> = p.levels[1..].iter().map(|l| 64 >> l.source_level).collect();

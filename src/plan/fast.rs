@@ -11,7 +11,7 @@
 //! the probe's own resolution, so no firefly or lost energy comes from them.
 
 use crate::plan::source::SourcePyramid;
-use crate::plan::sparse::SparseTree;
+use crate::plan::sparse::{Lobe, SparseTree};
 use crate::plan::specular::{SpecularLevel, SpecularPlan};
 // The tile machinery, shared with `plan::sparse` and `plan::charlie`.
 pub use crate::plan::tiles::{
@@ -386,7 +386,7 @@ impl KernelCut {
             c: 0.5 * (1.0 - a2),
             sparse_norm: (1.0 / crate::math::brdf::ggx_kernel_integral(f64::from(a2))) as f32,
             pyramid: fast.tile_runs(level.size, sizes),
-            sparse: tree.tile_runs(level.size, level.alpha, fast.aggregate, floor),
+            sparse: tree.tile_runs(level.size, Lobe::Ggx(level.alpha), fast.aggregate, floor),
         }
     }
 
@@ -405,7 +405,7 @@ impl KernelCut {
             c: 0.0,
             sparse_norm: (1.0 / std::f64::consts::PI) as f32,
             pyramid: plan.irradiance_level().tile_runs(size, sizes),
-            sparse: tree.tile_runs(size, 1.0, plan.aggregate, floor),
+            sparse: tree.tile_runs(size, Lobe::Ggx(1.0), plan.aggregate, floor),
         }
     }
 }

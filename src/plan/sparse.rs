@@ -22,7 +22,7 @@
 )]
 
 use crate::math::direction::{direction_to_cube_texel, CubeFace};
-pub use crate::plan::bound::{aggregate_error, kernel_over_peak, peak_error};
+pub use crate::plan::bound::{aggregate_error, kernel_over_peak, peak_error, Lobe};
 use crate::plan::bound::{ErrorTable, HORIZON_MARGIN};
 use crate::plan::source::SourceSet;
 use crate::plan::tiles::{
@@ -182,23 +182,23 @@ impl SparseTree {
         }
     }
 
-    /// Every output tile's runs of [`SparseTree::set`] for a cube of face `size` and a
-    /// GGX lobe of `alpha` (1: the irradiance's clamped cosine, as broad): per tile, the
+    /// Every output tile's runs of [`SparseTree::set`] for a cube of face `size` and the
+    /// kernel `lobe` (a GGX lobe, `Lobe::Ggx(1.0)` the irradiance's clamped cosine, or a
+    /// Charlie mip's): per tile, the
     /// quadtree cut of [`aggregate_error`] and [`peak_error`] at `tolerance` (see the
     /// module; 0: every texel one by one). `floor` is the least luminance an output
     /// texel is taken to have (`SourcePyramid::floor_luminance`): near the horizon a
     /// cell is held to `tolerance` of it, where that is stricter than [`PEAK_RATIO`] of
     /// its own peak (a bright strip at the horizon of sky texels: 1.8 % off).
     #[must_use]
-    pub fn tile_runs(&self, size: u32, alpha: f64, tolerance: f64, floor: f64) -> TileRuns {
+    pub fn tile_runs(&self, size: u32, lobe: Lobe, tolerance: f64, floor: f64) -> TileRuns {
         let per_side = tiles_per_side(size);
         let agg = self.texel_count as u32;
-        let table = ErrorTable::new(alpha);
+        let table = ErrorTable::new(lobe);
         // A cell's contribution at the lobe's peak, in output units per unit of its
-        // luminance x solid angle: the kernel's peak 1 / a2^2 over its integral (the
-        // sparse set is added to the numerator normalised by it).
-        let a2 = (alpha * alpha).min(1.0);
-        let peak_gain = 1.0 / (a2 * a2 * crate::math::brdf::ggx_kernel_integral(a2));
+        // luminance x solid angle: the kernel's peak over its integral (the sparse set is
+        // added to the numerator normalised by it).
+        let peak_gain = lobe.peak_gain();
         let lum = |g: usize| -> f64 {
             (0..3)
                 .map(|c| LUMINANCE[c] * f64::from(self.set.weighted[c][g]))
@@ -248,20 +248,6 @@ impl SparseTree {
             })
             .collect();
         collect_runs(per_tile)
-    }
-}
-
-impl SparseTree {
-    /// Every output tile's runs of the sparse texels (indices into [`SparseTree::set`],
-    /// no aggregates) that are above the horizon of some texel of the tile, for a cube of
-    /// face `size`: a cell whose every texel is more than 90 deg from every texel of the
-    /// tile is left out (a kernel that is 0 for R.l <= 0, the Charlie lobe's, sums it as
-    /// 0 there), the rest kept texel by texel. Exact: the sums lose only zeros. It is
-    /// [`SparseTree::tile_runs`] at tolerance 0, which takes no aggregate (its lobe, here
-    /// the clamped cosine's, then only sizes an error table it never reads).
-    #[must_use]
-    pub fn above_horizon_runs(&self, size: u32) -> TileRuns {
-        self.tile_runs(size, 1.0, 0.0, 0.0)
     }
 }
 

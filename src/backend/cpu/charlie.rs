@@ -306,13 +306,13 @@ pub fn prefilter_charlie(
     } else {
         TileRuns::default()
     };
-    // Mips >= 1: the lobes' runs of the pyramid, or for the sparse set's part alone its
-    // texels above some texel's horizon, per tile (of the sparse tree's set).
+    // Mips >= 1: the lobes' runs of the pyramid, or for the sparse set's part alone the
+    // sparse tree's cut for this mip's kernel, per tile (`CharlieLevel::sun_runs`).
     let sun_alone = !level.is_ring() && part == CharliePart::Sun;
     let (runs, from) = if level.is_ring() {
         (TileRuns::default(), pyramid.all())
     } else if sun_alone {
-        (tree.above_horizon_runs(size), &tree.set)
+        (level.sun_runs(tree, pyramid.floor_luminance()), &tree.set)
     } else {
         (level.tile_runs(pyramid.sizes()), pyramid.all())
     };

@@ -7,6 +7,7 @@ use crate::backend::gpu::specular::GpuSources;
 use crate::backend::gpu::GpuContext;
 use crate::plan::charlie::{ring_cell_runs, ring_rest, CharlieLevel, CharliePart, RingCell};
 use crate::plan::fast::TileRuns;
+use crate::plan::source::SourcePyramid;
 use crate::plan::sparse::SparseTree;
 use crate::texture::Cubemap;
 use crate::Result;
@@ -140,7 +141,7 @@ fn run(ctx: &GpuContext, pass: Pass<'_>) -> Result<Vec<[f32; 4]>> {
 pub fn prefilter_charlie(
     ctx: &GpuContext,
     sources: &GpuSources,
-    pyramid_sizes: &[u32],
+    pyramid: &SourcePyramid,
     tree: &SparseTree,
     rest: &Cubemap,
     cells: &[RingCell],
@@ -175,9 +176,9 @@ pub fn prefilter_charlie(
             ring_cell_runs(cells, level.size)
         }
     } else if sun_only {
-        tree.above_horizon_runs(level.size)
+        level.sun_runs(tree, pyramid.floor_luminance())
     } else {
-        level.tile_runs(pyramid_sizes)
+        level.tile_runs(pyramid.sizes())
     });
     let walk = ring && !sun_only;
     let top: Vec<[f32; 4]> = if walk {

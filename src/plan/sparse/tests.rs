@@ -27,7 +27,7 @@ fn the_error_bound_holds_for_the_kernel() {
                 // across it (at angle acos(cos d cos spread) from R).
                 let along = 0.5 * (at(d + spread) + at((d - spread).abs()));
                 let across = at((d.cos() * spread.cos()).acos());
-                let bound = aggregate_error(spread, 0.0, near, far, alpha);
+                let bound = aggregate_error(spread, 0.0, spread, near, far, Lobe::Ggx(alpha));
                 if bound > 0.05 {
                     continue;
                 }
@@ -40,7 +40,7 @@ fn the_error_bound_holds_for_the_kernel() {
                 }
                 // A channel all at one texel `spread` nearer R than the luminance mean.
                 let err = (at((d - spread).abs()) / at(d) - 1.0).abs();
-                let bound = aggregate_error(0.0, spread, near, far, alpha);
+                let bound = aggregate_error(0.0, spread, spread, near, far, Lobe::Ggx(alpha));
                 if bound <= 0.05 {
                     assert!(
                         err <= bound,
@@ -112,15 +112,32 @@ fn tile_runs_sum_every_texel_once_within_the_tolerance() {
             .sum()
     });
     let mut aggregated = 0usize;
-    for (alpha, size, tolerance) in [(0.0625, 64, 1e-3), (0.25, 32, 4e-3), (1.0, 16, 1e-3)] {
-        let runs = tree.tile_runs(size, alpha, tolerance, f64::INFINITY);
+    let mut charlie_aggregated = 0usize;
+    for (lobe, size, tolerance) in [
+        (Lobe::Ggx(0.0625), 64, 1e-3),
+        (Lobe::Ggx(0.25), 32, 4e-3),
+        (Lobe::Ggx(1.0), 16, 1e-3),
+        // The Charlie mips' lobes (mip 1 at face 512, mip 3 at 256), at smaller faces.
+        (Lobe::Charlie(12.5), 32, 1e-3),
+        (Lobe::Charlie(1.39), 16, 4e-3),
+    ] {
+        let runs = tree.tile_runs(size, lobe, tolerance, f64::INFINITY);
         let kernel = |r: DVec3, l: DVec3| {
-            let a2 = alpha * alpha;
             let mu = r.dot(l);
-            let t = a2 + 0.5 * (1.0 - a2) * (1.0 - mu);
-            mu.max(0.0) / (t * t)
+            match lobe {
+                Lobe::Ggx(alpha) => {
+                    let a2 = alpha * alpha;
+                    let t = a2 + 0.5 * (1.0 - a2) * (1.0 - mu);
+                    mu.max(0.0) / (t * t)
+                }
+                Lobe::Charlie(h) => mu.max(0.0) * (1.0 - mu).max(0.0).powf(h),
+            }
         };
-        let peak = 1.0 / (alpha * alpha * alpha * alpha);
+        let peak = match lobe {
+            Lobe::Ggx(alpha) => 1.0 / (alpha * alpha * alpha * alpha),
+            Lobe::Charlie(h) => (1.0 / (1.0 + h)) * (h / (1.0 + h)).powf(h),
+        };
+        let before = aggregated;
         let (per_side, t) = (tiles_per_side(size), TILE.min(size));
         for (tile, &[a, b]) in runs.tiles.iter().enumerate() {
             let tile = tile as u32;
@@ -159,16 +176,28 @@ fn tile_runs_sum_every_texel_once_within_the_tolerance() {
                         .flat_map(|&[lo, hi]| lo as usize..hi as usize)
                         .map(|k| kernel(r, dir(k)) * f64::from(tree.set.weighted[c][k]))
                         .sum();
-                    let bar = tolerance * exact + PEAK_RATIO * tolerance * peak * total[c];
+                    // Each term is held to the tolerance of its own contribution, which
+                    // the first blob's red gradient makes negative in places.
+                    let own: f64 = (0..n)
+                        .map(|k| (kernel(r, dir(k)) * f64::from(tree.set.weighted[c][k])).abs())
+                        .sum();
+                    let bar = tolerance * own + PEAK_RATIO * tolerance * peak * total[c];
                     assert!(
                         (cut - exact).abs() <= bar,
-                        "alpha {alpha}: {cut} vs {exact} (bar {bar})"
+                        "{lobe:?}: {cut} vs {exact} (bar {bar})"
                     );
                 }
             }
         }
+        if matches!(lobe, Lobe::Charlie(_)) {
+            charlie_aggregated += aggregated - before;
+        }
     }
     assert!(aggregated > 1000, "the cut aggregates ({aggregated} terms)");
+    assert!(
+        charlie_aggregated > 100,
+        "the Charlie cut aggregates ({charlie_aggregated} terms)"
+    );
 }
 
 /// The table's decision never takes an aggregate the exact bounds would refuse (up
@@ -176,8 +205,12 @@ fn tile_runs_sum_every_texel_once_within_the_tolerance() {
 #[test]
 fn the_table_is_as_strict_as_the_bounds() {
     let mut taken = 0;
-    for alpha in [0.0625, 0.25, 0.5625, 1.0] {
-        let table = ErrorTable::new(alpha);
+    let lobes = [0.0625, 0.25, 0.5625, 1.0]
+        .map(Lobe::Ggx)
+        .into_iter()
+        .chain([12.5, 3.125].map(Lobe::Charlie));
+    for lobe in lobes {
+        let table = ErrorTable::new(lobe);
         for k in 0..4000u32 {
             let f = |m: u32, n: u32| f64::from((k * m + n) % 1000) / 1000.0;
             let nd = Node {
@@ -209,13 +242,11 @@ fn the_table_is_as_strict_as_the_bounds() {
             }
             taken += 1;
             let smooth = far <= FRAC_PI_2 - HORIZON_MARGIN
-                && aggregate_error(nd.spread, nd.shift, near, far, alpha) <= 1.01 * tolerance;
-            let peak = peak_error(nd.spread, nd.shift, nd.radius, near, far, alpha)
+                && aggregate_error(nd.spread, nd.shift, nd.radius, near, far, lobe)
+                    <= 1.01 * tolerance;
+            let peak = peak_error(nd.spread, nd.shift, nd.radius, near, far, lobe)
                 <= 1.01 * PEAK_RATIO * tolerance;
-            assert!(
-                smooth || peak,
-                "alpha {alpha}, {nd:?}, near {near}, far {far}"
-            );
+            assert!(smooth || peak, "{lobe:?}, {nd:?}, near {near}, far {far}");
         }
     }
     assert!(taken > 500, "{taken}");
