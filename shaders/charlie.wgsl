@@ -5,8 +5,8 @@
 // 0, the sparse set alone over the kernel's exact normalisation). Mip 0 (ring = 1): the mean
 // of level 0 along the great circle perpendicular to r: the rest (level 0 without the
 // sparse set) walked face by face along the circle's line (ring_rest; none: top_size =
-// 0), plus each ring cell of the texel's tile (in the frame of the Sample Renderer's
-// generateTBN) its sparse radiance times the circle's exact angle inside it / 2 pi
+// 0), plus each ring cell of the texel's tile its sparse radiance times the circle's
+// exact angle inside it / 2 pi
 // (ring_arc). One invocation per output texel, one dispatch per face.
 
 // Keep in sync: backend::gpu::charlie::Params (#[repr(C)], 32 bytes).
@@ -58,33 +58,30 @@ struct Texel {
 const PI: f32 = 3.14159265358979;
 const TAU: f32 = 6.28318530717959;
 
-// x mod 2 pi in [0, 2 pi) (Rust's rem_euclid).
-fn wrap(x: f32) -> f32 {
-    let r = x - TAU * floor(x / TAU);
-    return select(r, 0.0, r >= TAU);
-}
-
-// backend::cpu::charlie::ring_arc: the angle of the circle {t cos a + b sin a} inside
-// ring cell k, where its four half circles overlap.
-fn ring_arc(t: vec3<f32>, b: vec3<f32>, k: u32) -> f32 {
-    let p0 = cells[6u * k + 1u].xyz;
-    var start = atan2(dot(p0, b), dot(p0, t)) - 0.5 * PI;
-    var len = PI;
-    for (var q = 2u; q < 5u; q = q + 1u) {
+// backend::cpu::charlie::ring_arc: the angle of the circle perpendicular to r inside
+// ring cell k (m = r . centre), from the four half-spaces' bounds on tan of the angle
+// from the centre's projection.
+fn ring_arc(r: vec3<f32>, m: f32, k: u32) -> f32 {
+    let c = cells[6u * k].xyz;
+    let w = cross(r, c);
+    var lo = -3.0e38;
+    var hi = 3.0e38;
+    for (var q = 1u; q < 5u; q = q + 1u) {
         let p = cells[6u * k + q].xyz;
-        let h = atan2(dot(p, b), dot(p, t)) - 0.5 * PI;
-        let delta = wrap(h - start);
-        if (delta < len) {
-            start = h;
-            len = min(len - delta, PI);
-        } else {
-            len = min(len, delta + PI - TAU);
-        }
-        if (len <= 0.0) {
+        let a = dot(p, c) - m * dot(p, r);
+        let b = dot(p, w);
+        if (b > 0.0) {
+            lo = max(lo, -a / b);
+        } else if (b < 0.0) {
+            hi = min(hi, -a / b);
+        } else if (a < 0.0) {
             return 0.0;
         }
     }
-    return len;
+    if (hi <= lo) {
+        return 0.0;
+    }
+    return atan2(hi - lo, 1.0 + hi * lo);
 }
 
 // plan::charlie::face_line: the circle perpendicular to r on `face` as the line
@@ -221,21 +218,16 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             ring = ring_rest(r);
         }
         if (params.sun_count > 0u) {
-            var up = vec3<f32>(0.0, 1.0, 0.0);
-            if (abs(r.y) > 0.999) {
-                up = vec3<f32>(0.0, 0.0, sign(r.y));
-            }
-            let t = normalize(cross(up, r));
-            let b = cross(r, t);
             let tr = tile_runs[tile_of(gid.x, n)];
             for (var q = tr.x; q < tr.y; q = q + 1u) {
                 let run = runs[q];
                 for (var k = run.x; k < run.y; k = k + 1u) {
                     let c = cells[6u * k];
-                    if (abs(dot(r, c.xyz)) > c.w) {
+                    let m = dot(r, c.xyz);
+                    if (abs(m) > c.w) {
                         continue;
                     }
-                    ring = ring + (ring_arc(t, b, k) / TAU) * cells[6u * k + 5u].xyz;
+                    ring = ring + (ring_arc(r, m, k) / TAU) * cells[6u * k + 5u].xyz;
                 }
             }
         }

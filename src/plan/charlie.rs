@@ -1,6 +1,6 @@
-//! The Charlie (sheen) cube's plan: per mip the sheen roughness, the importance-sample
-//! table every backend rotates into each texel's frame, the pyramid level each sample
-//! reads (filtered importance sampling) and the sparse set's kernel constant. Decided
+//! The Charlie (sheen) cube's plan: per mip the sheen roughness, the pyramid level the
+//! kernel sums and its tile runs, the sparse set's part (the tree's cut for the mip's
+//! kernel, or on mip 0 the ring cells each tile reaches) and the ring's walk. Decided
 //! once, here, for both backends (contract, "Charlie cube").
 //!
 //! The definition is the Khronos glTF Sample Renderer's prefilter
@@ -39,7 +39,8 @@
 //! bounded by the sparse threshold) walked exactly along the circle ([`ring_rest`]); the
 //! sparse set's part of each texel it reaches ([`RingCell`], listed per output tile by
 //! [`ring_cell_runs`]) times the exact angle of the circle inside that texel (one arc,
-//! where four half circles overlap: one `atan2` each), so a sun's contribution does not
+//! where four half circles overlap, from the half-spaces' bounds on the tangent of the
+//! angle along the circle: one `atan2`), so a sun's contribution does not
 //! depend on how the walk meets its few texels.
 //!
 //! The walk: a great circle is a straight line on every cube face it crosses (the face is
@@ -578,28 +579,6 @@ pub fn kernel_unnormalised(mu: f32, half_k: f32) -> f32 {
     }
 }
 
-/// The texel's frame (t, b, n) around `n` as the Sample Renderer's `generateTBN` builds
-/// it: b = +Y (or +-Z within ~2.6 deg of a pole), t = normalize(b x n), b = n x t.
-#[must_use]
-pub fn frame(n: [f32; 3]) -> ([f32; 3], [f32; 3]) {
-    let up = if n[1].abs() > 0.999 {
-        [0.0, 0.0, n[1].signum()]
-    } else {
-        [0.0, 1.0, 0.0]
-    };
-    let cross = |a: [f32; 3], b: [f32; 3]| {
-        [
-            a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0],
-        ]
-    };
-    let t = cross(up, n);
-    let len = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
-    let t = [t[0] / len, t[1] / len, t[2] / len];
-    (t, cross(n, t))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -710,7 +689,5 @@ mod tests {
         assert!(p.levels[0].is_ring() && p.levels[0].rest_size == RING_REST_SIZE);
         let sizes: Vec<u32> = p.levels[1..].iter().map(|l| 64 >> l.source_level).collect();
         assert_eq!(sizes, [64, 32, 16, 16]);
-        let (t, b) = frame([0.0, 0.0, 1.0]);
-        assert!((t[0] - 1.0).abs() < 1e-6 && (b[1] - 1.0).abs() < 1e-6);
     }
 }

@@ -9,7 +9,7 @@
 use super::fastpow;
 use crate::math::direction::{cube_texel_direction, CubeFace};
 use crate::plan::charlie::{
-    face_line, frame, kernel_norm, ring_cell_runs, ring_rest as ring_rest_texels, CharlieLevel,
+    face_line, kernel_norm, ring_cell_runs, ring_rest as ring_rest_texels, CharlieLevel,
     CharliePart, RingCell,
 };
 use crate::plan::fast::{tiles_per_side, TileRuns, TILE};
@@ -127,31 +127,39 @@ pub fn sun_texel(set: &SourceSet, level: &CharlieLevel, r: [f32; 3]) -> [f32; 3]
     num.map(|lanes| lanes.iter().sum::<f32>() / z)
 }
 
-/// The angle (radians) of the great circle {t cos a + b sin a} (t, b orthonormal) inside
-/// `cell` (`plan::charlie`): each half-space p . d >= 0 holds on a half circle,
-/// p . d(a) = B cos(a - beta), so a in [beta - pi/2, beta + pi/2]; the answer is the
-/// length of the four half circles' overlap (one arc: the texel is convex).
+/// The angle (radians) of the great circle perpendicular to `r` inside `cell`
+/// (`plan::charlie`), `m` = r . centre. The texel is a convex cone (four half-spaces
+/// p . d >= 0), so the circle meets it in one arc, on the half of the circle towards the
+/// centre. Parametrised there by tau = tan(delta), delta the angle from the centre's
+/// projection c' = centre - m r along the circle, each half-space reads A + B tau >= 0 with
+/// A = p . c' and B = p . (r x centre) (both times |c'|, which cancels): a bound on tau
+/// from below where B > 0, from above where B < 0. The arc is atan(hi) - atan(lo), one
+/// atan2 (in place of one per half-space).
 #[must_use]
-pub fn ring_arc(t: [f32; 3], b: [f32; 3], cell: &RingCell) -> f32 {
-    use std::f32::consts::{FRAC_PI_2, PI, TAU};
+pub fn ring_arc(r: [f32; 3], m: f32, cell: &RingCell) -> f32 {
+    let c = cell.centre;
     let dot = |p: [f32; 3], v: [f32; 3]| p[0] * v[0] + p[1] * v[1] + p[2] * v[2];
-    let mut start = dot(cell.planes[0], b).atan2(dot(cell.planes[0], t)) - FRAC_PI_2;
-    let mut len = PI;
-    for p in &cell.planes[1..] {
-        let h = dot(*p, b).atan2(dot(*p, t)) - FRAC_PI_2;
-        // Where the half circle [h, h + pi] starts, measured from `start`.
-        let delta = (h - start).rem_euclid(TAU);
-        if delta < len {
-            start = h;
-            len = (len - delta).min(PI);
-        } else {
-            len = len.min(delta + PI - TAU);
-        }
-        if len <= 0.0 {
+    let w = [
+        r[1] * c[2] - r[2] * c[1],
+        r[2] * c[0] - r[0] * c[2],
+        r[0] * c[1] - r[1] * c[0],
+    ];
+    let (mut lo, mut hi) = (f32::NEG_INFINITY, f32::INFINITY);
+    for p in &cell.planes {
+        let (a, b) = (dot(*p, c) - m * dot(*p, r), dot(*p, w));
+        if b > 0.0 {
+            lo = lo.max(-a / b);
+        } else if b < 0.0 {
+            hi = hi.min(-a / b);
+        } else if a < 0.0 {
             return 0.0;
         }
     }
-    len
+    if hi <= lo {
+        return 0.0;
+    }
+    // atan(hi) - atan(lo) in (0, pi); both are finite for a bounded cone.
+    (hi - lo).atan2(1.0 + hi * lo)
 }
 
 /// The rest's mean along the great circle perpendicular to `r`: `rest` is
@@ -230,7 +238,6 @@ pub fn ring_rest(rest: &[Vec4], n: u32, r: [f32; 3]) -> [f32; 3] {
 /// `plan::charlie::ring_cell_runs`).
 #[must_use]
 pub fn ring_cells_at(cells: &[RingCell], runs: &[[u32; 2]], r: [f32; 3]) -> [f32; 3] {
-    let (t, b) = frame(r);
     let mut out = [0.0f32; 3];
     for &[lo, hi] in runs {
         for cell in &cells[lo as usize..hi as usize] {
@@ -238,7 +245,7 @@ pub fn ring_cells_at(cells: &[RingCell], runs: &[[u32; 2]], r: [f32; 3]) -> [f32
             if m.abs() > cell.reach_sin {
                 continue;
             }
-            let w = ring_arc(t, b, cell) / std::f32::consts::TAU;
+            let w = ring_arc(r, m, cell) / std::f32::consts::TAU;
             for ch in 0..3 {
                 out[ch] += w * cell.radiance[ch];
             }
