@@ -180,7 +180,7 @@ pub fn kernel_over_peak(d: f64, lobe: Lobe) -> f64 {
 /// `far` from every texel of the cell, `far` possibly past the horizon: the smooth part
 /// ([`aggregate_error`] times the kernel, finite up to the horizon), plus, across the
 /// horizon, the kink of max(cos d, 0): the texels above it are at most `radius` above,
-/// where the kernel's slope is [`kink_slope`].
+/// where the kernel's slope is `kink_slope`.
 #[must_use]
 pub fn peak_error(spread: f64, shift: f64, radius: f64, near: f64, far: f64, lobe: Lobe) -> f64 {
     let top = FRAC_PI_2 - HORIZON_MARGIN;
