@@ -358,6 +358,24 @@ mod tests {
             .fold(0.0, f64::max)
     }
 
+    /// 2-12 texels of random weight uniform within a cap of radius `cap` about the
+    /// direction `d` radians from `r` towards +X.
+    fn cluster(rng: &mut SplitMix64, r: DVec3, d: f64, cap: f64) -> Vec<(DVec3, f64)> {
+        let m = towards(r, DVec3::X, d);
+        let (t1, t2) = ((DVec3::X * d.cos() - r * d.sin()).normalize(), DVec3::Y);
+        let n = 2 + (rng.next_u64() % 11) as usize;
+        (0..n)
+            .map(|_| {
+                let (a, phi) = (
+                    cap * rng.next_f64().sqrt(),
+                    std::f64::consts::TAU * rng.next_f64(),
+                );
+                let dir = (t1 * phi.cos() + t2 * phi.sin()).normalize();
+                (towards(m, dir, a), 0.1 + rng.next_f64())
+            })
+            .collect()
+    }
+
     /// A point `a` radians from `m` towards the unit tangent `t`.
     fn towards(m: DVec3, t: DVec3, a: f64) -> DVec3 {
         m * a.cos() + t * a.sin()
@@ -401,20 +419,8 @@ mod tests {
             // Random clusters of 2-12 texels of random weight within a cap around m.
             for _ in 0..400 {
                 let d = rng.next_f64() * 1.4;
-                let m = towards(r, DVec3::X, d);
-                let (t1, t2) = ((DVec3::X * d.cos() - r * d.sin()).normalize(), DVec3::Y);
                 let cap = (0.02 + 0.2 * rng.next_f64()) * d.max(alpha);
-                let n = 2 + (rng.next_u64() % 11) as usize;
-                let pts: Vec<(DVec3, f64)> = (0..n)
-                    .map(|_| {
-                        let (a, phi) = (
-                            cap * rng.next_f64().sqrt(),
-                            std::f64::consts::TAU * rng.next_f64(),
-                        );
-                        let dir = (t1 * phi.cos() + t2 * phi.sin()).normalize();
-                        (towards(m, dir, a), 0.1 + rng.next_f64())
-                    })
-                    .collect();
+                let pts = cluster(&mut rng, r, d, cap);
                 let (e, near, far) = exact(&pts, r, Lobe::Ggx(alpha));
                 if far >= FRAC_PI_2 - HORIZON_MARGIN {
                     continue;
@@ -485,20 +491,8 @@ mod tests {
                 } else {
                     0.1 + rng.next_f64() * 1.5
                 };
-                let m = towards(r, DVec3::X, d);
-                let (t1, t2) = ((DVec3::X * d.cos() - r * d.sin()).normalize(), DVec3::Y);
                 let cap = 0.001 + 0.03 * rng.next_f64();
-                let n = 2 + (rng.next_u64() % 11) as usize;
-                let pts: Vec<(DVec3, f64)> = (0..n)
-                    .map(|_| {
-                        let (a, phi) = (
-                            cap * rng.next_f64().sqrt(),
-                            std::f64::consts::TAU * rng.next_f64(),
-                        );
-                        let dir = (t1 * phi.cos() + t2 * phi.sin()).normalize();
-                        (towards(m, dir, a), 0.1 + rng.next_f64())
-                    })
-                    .collect();
+                let pts = cluster(&mut rng, r, d, cap);
                 let (e, near, far) = exact(&pts, r, lobe);
                 // The exact error in units of the peak: |sum - one| / (w K(peak)).
                 let mean = pts.iter().map(|p| p.0 * p.1).sum::<DVec3>().normalize();
