@@ -7,6 +7,7 @@
 )]
 
 use super::fastpow;
+use super::specular::VECTOR_UNIT;
 use crate::math::direction::{cube_texel_direction, CubeFace};
 use crate::plan::charlie::{
     face_line, kernel_norm, ring_cell_runs, ring_rest as ring_rest_texels, CharlieLevel,
@@ -38,6 +39,7 @@ fn kernel_lane(mu: f32, half_k: f32) -> f32 {
 
 /// Adds K(r . l) x (weighted, omega) of `set`'s texels `lo..hi` into the lanes
 /// (`omega` skipped when `den` is `None`: the sparse set adds to the numerator only).
+#[inline(always)]
 fn accumulate(
     set: &SourceSet,
     (lo, hi): (usize, usize),
@@ -102,6 +104,7 @@ fn chunk(
 /// pyramid, `CharlieLevel::tile_runs`, gathered), the sparse set `sun` added to the
 /// numerator.
 #[must_use]
+#[inline(always)]
 pub fn charlie_texel(
     set: &SourceSet,
     sun: &SourceSet,
@@ -117,9 +120,40 @@ pub fn charlie_texel(
     num.map(|lanes| lanes.iter().sum::<f32>() / den)
 }
 
+/// One tile's texels of a mip >= 1 (`dirs`) over its gathered `set`: the whole texel
+/// ([`charlie_texel`], with `sun`) or the sparse set's part alone ([`sun_texel`]),
+/// compiled once per vector unit (`backend::cpu::specular::VECTOR_UNIT`: the same
+/// operations in the same order on every unit, so the same bytes).
+struct LobeTile<'a> {
+    dirs: &'a [[f32; 3]],
+    set: &'a SourceSet,
+    sun: &'a SourceSet,
+    level: &'a CharlieLevel,
+    sun_alone: bool,
+}
+
+impl pulp::WithSimd for LobeTile<'_> {
+    type Output = Vec<[f32; 3]>;
+
+    // Inlined into each unit's copy, with the sums below it (a plain loop).
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
+        let mut out = Vec::with_capacity(self.dirs.len());
+        for &d in self.dirs {
+            out.push(if self.sun_alone {
+                sun_texel(self.set, self.level, d)
+            } else {
+                charlie_texel(self.set, self.sun, self.level, d)
+            });
+        }
+        out
+    }
+}
+
 /// The sparse set's part alone of a texel of a mip >= 1: `set`'s texels summed over the
 /// kernel's exact normalisation (`plan::charlie::kernel_norm`).
 #[must_use]
+#[inline(always)]
 pub fn sun_texel(set: &SourceSet, level: &CharlieLevel, r: [f32; 3]) -> [f32; 3] {
     let mut num = [[0.0f32; LANES]; 3];
     accumulate(set, (0, set.len()), r, level.half_k as f32, &mut num, None);
@@ -344,22 +378,21 @@ pub fn prefilter_charlie(
                     tile % per_side,
                     (tile / per_side) % per_side,
                 );
-                let mut out = Vec::with_capacity((t * t) as usize);
+                let mut keys = Vec::with_capacity((t * t) as usize);
                 for j in tj * t..(tj * t + t).min(size) {
                     for i in ti * t..(ti * t + t).min(size) {
-                        let k = (f * size + j) * size + i;
-                        let d = direction(k);
-                        out.push((
-                            k,
-                            if sun_alone {
-                                sun_texel(&set, level, d)
-                            } else {
-                                charlie_texel(&set, sun, level, d)
-                            },
-                        ));
+                        keys.push((f * size + j) * size + i);
                     }
                 }
-                out
+                let dirs: Vec<[f32; 3]> = keys.iter().map(|&k| direction(k)).collect();
+                let values = VECTOR_UNIT.dispatch(LobeTile {
+                    dirs: &dirs,
+                    set: &set,
+                    sun,
+                    level,
+                    sun_alone,
+                });
+                keys.into_iter().zip(values).collect::<Vec<_>>()
             })
             .collect();
         for (k, v) in tiles.into_iter().flatten() {
