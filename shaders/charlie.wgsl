@@ -113,7 +113,7 @@ fn antiderivative(base: u32, j: i32, x: f32) -> vec4<f32> {
 }
 
 // backend::cpu::charlie::ring_rest: the rest's mean along the circle perpendicular to r,
-// each face's line walked column by column along the axis it is at most 45 deg to.
+// each face's line taken along the axis it is at most 45 deg to, row by row.
 fn ring_rest(r: vec3<f32>) -> vec3<f32> {
     let n = params.top_size;
     let nf = f32(n);
@@ -237,8 +237,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var num = vec3<f32>(0.0);
     var den = 0.0;
     // The sparse set's part alone (count = 1: the runs are of the sparse tree's set,
-    // texels and cluster aggregates, plan::charlie::CharlieLevel::sun_runs) over the kernel's exact
-    // normalisation, plan::charlie::kernel_norm: 2 pi / ((h + 1)(h + 2)).
+    // texels and cluster aggregates, plan::charlie::CharlieLevel::sun_runs) over the
+    // kernel's exact normalisation, plan::charlie::kernel_norm: 2 pi / ((h + 1)(h + 2)).
     let sun_alone = params.count == 1u;
     if (sun_alone) {
         den = TAU / ((params.half_k + 1.0) * (params.half_k + 2.0));

@@ -299,11 +299,12 @@ impl ErrorTable {
         let at = |d: f64| ((d.clamp(0.0, top) * self.scale) as usize).min(Self::CELLS - 1);
         let (jn, jf) = (at(near), at(far));
         // The second-order factor takes the shift's square too (relative_error).
+        let first = self.max(0, jn, jf);
         let mut q = 0.5 * (cell.spread * cell.spread + cell.shift * cell.shift);
         if self.grows {
-            q *= growth_of(self.max(0, jn, jf), cell.radius);
+            q *= growth_of(first, cell.radius);
         }
-        if far <= top && cell.shift * self.max(0, jn, jf) + q * self.max(1, jn, jf) <= tolerance {
+        if far <= top && cell.shift * first + q * self.max(1, jn, jf) <= tolerance {
             return true;
         }
         let kink = if far > top {

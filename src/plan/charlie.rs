@@ -43,27 +43,27 @@
 //! angle along the circle: one `atan2`), so a sun's contribution does not
 //! depend on how the walk meets its few texels.
 //!
-//! The walk: a great circle is a straight line on every cube face it crosses (the face is
-//! a gnomonic projection), so on each face the circle perpendicular to R is the line
-//! R.o + a R.u + b R.v = 0 of the face coordinates (a, b), taken along the axis it is at
-//! most 45 deg to; its integral over the face's piecewise-constant texels is exact (each
-//! column's piece split between the at most two texels it crosses). It is walked row by
-//! row, not column by column: between two row crossings the line lies in one row, where
-//! its integral is the difference of the row's antiderivative at the ends ([`ring_rest`]
-//! holds each row's prefix sums), so a face costs one step per row crossed (at most one
-//! per column; studio, face 256, mip 0: 1.05 -> 0.74 s). Along the line at distance P from the face centre, the
-//! circle's angle is d(theta) = sqrt(1 + P^2) ds / (1 + a^2 + b^2), and with ds =
-//! sqrt(1 + m^2) da (m the slope) and R, o, u, v unit and orthonormal, sqrt(1 + P^2)
-//! sqrt(1 + m^2) = 1 / |R.v| (or |R.u|, the larger): so each face's pieces are weighted
-//! by their length in columns / |R.v| times w = 1 / (1 + a^2 + b^2) at the texel centre
-//! ([`ring_rest`] premultiplies it), and the mean is divided by the same sum of weights
-//! (a constant gives itself exactly). Against the exact ring (every crossing sorted,
-//! exact angles; `bench::charlie::exact_ring`) the only difference is w taken at the
-//! texel centre, whose first-order part cancels along the line. It replaced points
-//! uniform in angle, nearest texel, 2 per texel, which erred at every texel boundary the
-//! circle crosses (`iblbake bench --charlie`, studio, face 128, where mip 0 is walked at
-//! every texel: rel-RMSE 0.20 % -> 0.003 %; face 256, default: 0.27 % -> 0.15 %, p99
-//! 1.09 % -> 0.52 %, 4.3 -> 1.6 s).
+//! The walk: a great circle is a straight line on every cube face it crosses (the face is a
+//! gnomonic projection), so on each face the circle perpendicular to R is the line R.o + a
+//! R.u + b R.v = 0 of the face coordinates (a, b), taken along the axis it is at most 45
+//! deg to; its integral over the face's piecewise-constant texels is exact (each column's
+//! piece split between the at most two texels it crosses). It is walked row by row, not
+//! column by column: between two row crossings the line lies in one row, where its integral
+//! is the difference of the row's antiderivative at the ends ([`ring_rest`] holds each
+//! row's prefix sums), so a face costs one step per row crossed (at most one per column;
+//! studio, face 256, mip 0: 1.05 -> 0.74 s). Along the line at distance P from the face
+//! centre, the circle's angle is d(theta) = sqrt(1 + P^2) ds / (1 + a^2 + b^2), and with ds
+//! = sqrt(1 + m^2) da (m the slope) and R, o, u, v unit and orthonormal, sqrt(1 + P^2)
+//! sqrt(1 + m^2) = 1 / |R.v| (or |R.u|, the larger): so each face's pieces are weighted by
+//! their length in columns / |R.v| times w = 1 / (1 + a^2 + b^2) at the texel centre
+//! ([`ring_rest`] premultiplies it), and the mean is divided by the same sum of weights (a
+//! constant gives itself exactly). Against the exact ring (every crossing sorted, exact
+//! angles; `bench::charlie::exact_ring`) the only difference is w taken at the texel
+//! centre, whose first-order part cancels along the line. It replaced points uniform in
+//! angle, nearest texel, 2 per texel, which erred at every texel boundary the circle
+//! crosses (`iblbake bench --charlie`, studio, face 128, where mip 0 is walked at every
+//! texel: rel-RMSE 0.20 % -> 0.003 %; face 256, default: 0.27 % -> 0.15 %, p99 1.09 % ->
+//! 0.52 %, 4.3 -> 1.6 s).
 
 use crate::math::direction::{cube_texel_direction, CubeFace};
 use crate::plan::fast::{quadtree_runs, Cut, TileRuns};
@@ -155,17 +155,16 @@ impl CharlieLevel {
     ///
     /// Why the split holds: the rest's part is the probe without its bright texels
     /// convolved with K (mips >= 1; the plan's source level puts 4 texels across the
-    /// kernel's width), a smooth function of R, so summing it at every output texel
-    /// only resamples it (measured 0.01-0.06 % rel-RMSE); the sparse set's part follows
-    /// K itself, kink at the horizon included, and stays per texel (the sparse tree's cut,
-    /// [`CharlieLevel::sun_runs`]: clusters as one term only where the bound allows). Mip 0's rest
-    /// averaged along a great circle is smooth only where the rest has no compact
-    /// features (a feature puts a ridge as narrow as itself into the ring), so the
-    /// backend then walks one texel per output tile at full size ([`check_texels`]) and
-    /// every texel of the tiles where it differs from the upsample by more than the
-    /// tolerance ([`failed_tiles`]); the bright texels' exact arcs are added per texel.
-    /// Measured against the brute force per mip (`iblbake bench --charlie`,
-    /// tests/charlie.rs).
+    /// kernel's width), a smooth function of R, so summing it at every output texel only
+    /// resamples it (measured 0.01-0.06 % rel-RMSE); the sparse set's part follows K
+    /// itself, kink at the horizon included, and stays per texel (the sparse tree's cut,
+    /// [`CharlieLevel::sun_runs`]: clusters as one term only where the bound allows). Mip
+    /// 0's rest averaged along a great circle is smooth only where the rest has no compact
+    /// features (a feature puts a ridge as narrow as itself into the ring), so the backend
+    /// then walks one texel per output tile at full size ([`check_texels`]) and every texel
+    /// of the tiles where it differs from the upsample by more than the tolerance
+    /// ([`failed_tiles`]); the bright texels' exact arcs are added per texel. Measured
+    /// against the brute force per mip (`iblbake bench --charlie`, tests/charlie.rs).
     #[must_use]
     pub fn passes(&self) -> Vec<(CharlieLevel, CharliePart)> {
         if self.rest_size >= self.size {
@@ -528,22 +527,6 @@ impl CharlieLevel {
     /// brute force over every texel).
     #[must_use]
     pub fn tile_runs(&self, sizes: &[u32]) -> TileRuns {
-        self.pyramid_runs(sizes)
-    }
-
-    /// Per output tile of a mip >= 1, the runs of the sparse tree's set (texels and
-    /// cluster aggregates) its sparse part sums ([`CharliePart::Sun`]): the tree's cut
-    /// for this mip's kernel (`Lobe::Charlie`) at [`CharlieLevel::aggregate`], held near
-    /// the horizon to `floor` (`SourcePyramid::floor_luminance`); a cluster below every
-    /// texel's horizon is dropped. The kernel's ring-shaped peak and its kink at the
-    /// horizon keep the texels themselves there; a cluster well inside the cap, or small
-    /// against the lobe's width, is one term.
-    #[must_use]
-    pub fn sun_runs(&self, tree: &SparseTree, floor: f64) -> TileRuns {
-        tree.tile_runs(self.size, Lobe::Charlie(self.half_k), self.aggregate, floor)
-    }
-
-    fn pyramid_runs(&self, sizes: &[u32]) -> TileRuns {
         let kb = self.source_level as usize;
         let kc = sizes.len() - 1;
         let theta_cap = self.cap_mu.map(|m| if m < 1.0 { m.acos() } else { -1.0 });
@@ -566,6 +549,18 @@ impl CharlieLevel {
                 }
             }
         })
+    }
+
+    /// Per output tile of a mip >= 1, the runs of the sparse tree's set (texels and
+    /// cluster aggregates) its sparse part sums ([`CharliePart::Sun`]): the tree's cut
+    /// for this mip's kernel (`Lobe::Charlie`) at [`CharlieLevel::aggregate`], held near
+    /// the horizon to `floor` (`SourcePyramid::floor_luminance`); a cluster below every
+    /// texel's horizon is dropped. The kernel's ring-shaped peak and its kink at the
+    /// horizon keep the texels themselves there; a cluster well inside the cap, or small
+    /// against the lobe's width, is one term.
+    #[must_use]
+    pub fn sun_runs(&self, tree: &SparseTree, floor: f64) -> TileRuns {
+        tree.tile_runs(self.size, Lobe::Charlie(self.half_k), self.aggregate, floor)
     }
 }
 
