@@ -41,7 +41,8 @@ struct Texel {
 @group(0) @binding(2) var<storage, read> sun: array<Texel>;
 // The rest (the probe without the sparse set at the chain's top face), face-major,
 // row-major, as plan::charlie::ring_rest weights it, (RGB w, w), and sums it along each
-// row (n + 1 prefix sums a row); then transposed (mip 0).
+// row: per face the rows' differences of their n + 1 prefix sums, the last row's prefix
+// sums, the rows' totals; then transposed (mip 0).
 @group(0) @binding(3) var<storage, read> top: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read_write> out_face: array<vec4<f32>>;
 // Mip 0's ring cells (plan::charlie::RingCell), 6 per cell: (centre, reach_sin), the
@@ -102,33 +103,51 @@ fn row_of(y: f32, n: u32) -> i32 {
     return clamp(i32(y), 0, i32(n) - 1);
 }
 
-// Row j's antiderivative at x in [0, n] of the rest's face at `base`
-// (plan::charlie::ring_rest: n + 1 prefix sums per row), linearly interpolated.
-fn antiderivative(base: u32, j: i32, x: f32) -> vec4<f32> {
+// Row j of the rest's table at `base` (plan::charlie::ring_rest: n + 2 rows of n + 1)
+// at x in [0, n], linearly interpolated.
+fn table_at(base: u32, j: u32, x: f32) -> vec4<f32> {
     let n = params.top_size;
     let i = clamp(i32(x), 0, i32(n) - 1);
-    let at = base + u32(j) * (n + 1u) + u32(i);
+    let at = base + j * (n + 1u) + u32(i);
     let lo = top[at];
     return lo + (top[at + 1u] - lo) * (x - f32(i));
 }
 
+// Row j's antiderivative at an end x of the line (backend::cpu::charlie::ring_rest): 0 at
+// x = 0, the row's total at x = n, else row 0's prefix sums or row n - 1's (table row n).
+fn line_end(base: u32, j: i32, x: f32) -> vec4<f32> {
+    let n = params.top_size;
+    if (x <= 0.0) {
+        return vec4<f32>(0.0);
+    }
+    if (x >= f32(n)) {
+        return top[base + (n + 1u) * (n + 1u) + u32(j)];
+    }
+    if (j == 0) {
+        return table_at(base, 0u, x);
+    }
+    return table_at(base, n, x);
+}
+
 // backend::cpu::charlie::ring_rest: the rest's mean along the circle perpendicular to r,
-// each face's line taken along the axis it is at most 45 deg to, row by row.
+// each face's line taken along the axis it is at most 45 deg to, row by row, one read
+// per row crossed (the rows' difference there) and the antiderivative at the two ends.
 fn ring_rest(r: vec3<f32>) -> vec3<f32> {
     let n = params.top_size;
     let nf = f32(n);
+    let block = (n + 2u) * (n + 1u);
     var acc = vec4<f32>(0.0);
     for (var face = 0u; face < 6u; face = face + 1u) {
         let l = face_line(face, r);
         let ro = l.x;
         var p = l.y;
         var q = l.z;
-        var base = face * n * (n + 1u);
+        var base = face * block;
         if (abs(l.z) < abs(l.y)) {
             // The transposed copy (plan::charlie::ring_rest) for the walk along b.
             p = l.z;
             q = l.y;
-            base = (6u + face) * n * (n + 1u);
+            base = (6u + face) * block;
         }
         if (abs(ro) > 2.0 * abs(q)) {
             continue;
@@ -148,13 +167,11 @@ fn ring_rest(r: vec3<f32>) -> vec3<f32> {
         if (xs >= xe) {
             continue;
         }
-        // Row by row: between two row crossings the line lies in one row, whose integral
-        // there is the difference of its antiderivative (the prefix sums interpolated).
+        // Row by row: each crossing adds -/+ the rows' difference there (the two rows'
+        // antiderivatives telescoped), the ends the antiderivative itself.
         let js = row_of(y0 + m * xs, n);
         let je = row_of(y0 + m * xe, n);
-        var f = vec4<f32>(0.0);
-        var j = js;
-        var xa = xs;
+        var f = line_end(base, je, xe) - line_end(base, js, xs);
         if (js != je) {
             var step = -1;
             var edge = 0;
@@ -163,17 +180,20 @@ fn ring_rest(r: vec3<f32>) -> vec3<f32> {
                 edge = 1;
             }
             let inv_m = 1.0 / m;
+            var j = js;
+            var xa = xs;
+            var crossed = vec4<f32>(0.0);
             loop {
                 if (j == je) {
                     break;
                 }
                 let xb = clamp((f32(j + edge) - y0) * inv_m, xa, xe);
-                f = f + antiderivative(base, j, xb) - antiderivative(base, j, xa);
+                crossed = crossed + table_at(base, u32(j + edge), xb);
                 j = j + step;
                 xa = xb;
             }
+            f = f - crossed * f32(step);
         }
-        f = f + antiderivative(base, j, xe) - antiderivative(base, j, xa);
         acc = acc + (1.0 / abs(q)) * f;
     }
     return acc.xyz / acc.w;

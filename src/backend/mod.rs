@@ -7,7 +7,7 @@ pub mod cpu;
 #[cfg(feature = "gpu")]
 pub mod gpu;
 
-use crate::plan::charlie::{CharlieLevel, CharliePart, RingCell};
+use crate::plan::charlie::{CharlieLevel, CharliePart, RingCell, RingWalk};
 use crate::plan::fast::{AreaRule, FastLevel, FastPlan, KernelCut};
 use crate::plan::lut::LutPlan;
 use crate::plan::settings::Quality;
@@ -275,11 +275,13 @@ impl Backend {
     ) -> Result<Cubemap> {
         let mut rest_part: Option<Cubemap> = None;
         let mut sun_part: Option<Cubemap> = None;
+        // Mip 0's walk table, once for every pass and list of the mip.
+        let walk = level.is_ring().then(|| RingWalk::new(rest));
         for (pass, part) in level.passes() {
             if part == CharliePart::Sun && src.sun.is_empty() && cells.is_empty() {
                 continue;
             }
-            let cube = self.charlie_pass(src, rest, cells, &pass, part)?;
+            let cube = self.charlie_pass(src, walk.as_ref(), cells, &pass, part)?;
             let cube = if cube.size < level.size {
                 cube.upsample_smooth(level.size)
             } else {
@@ -307,13 +309,13 @@ impl Backend {
         }
         // Mip 0 walked coarser: check texels in every tile walked at full size, then
         // every texel of the tiles where they disagree (`plan::charlie::failed_tiles`).
-        if let Some(coarse_rest) = &coarse_rest {
+        if let (Some(coarse_rest), Some(walk)) = (&coarse_rest, &walk) {
             let ring_list = |list: &[u32]| -> Result<Vec<[f32; 3]>> {
                 Ok(match self {
-                    Backend::Cpu => cpu::charlie::ring_list(rest, level, list),
+                    Backend::Cpu => cpu::charlie::ring_list(walk, level, list),
                     #[cfg(feature = "gpu")]
                     Backend::Gpu(ctx) => {
-                        gpu::charlie::ring_list(ctx, src.resident()?, rest, level, list)?
+                        gpu::charlie::ring_list(ctx, src.resident()?, walk, level, list)?
                     }
                 })
             };
@@ -342,7 +344,7 @@ impl Backend {
     fn charlie_pass(
         &self,
         src: &Sources<'_>,
-        rest: &Cubemap,
+        walk: Option<&RingWalk>,
         cells: &[RingCell],
         level: &CharlieLevel,
         part: CharliePart,
@@ -352,7 +354,7 @@ impl Backend {
                 src.pyramid,
                 src.sun,
                 src.sparse,
-                rest,
+                walk,
                 cells,
                 level,
                 part,
@@ -363,7 +365,7 @@ impl Backend {
                 src.resident()?,
                 src.pyramid,
                 src.sparse,
-                rest,
+                walk,
                 cells,
                 level,
                 part,

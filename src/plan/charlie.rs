@@ -51,7 +51,9 @@
 //! column by column: between two row crossings the line lies in one row, where its integral
 //! is the difference of the row's antiderivative at the ends ([`ring_rest`] holds each
 //! row's prefix sums), so a face costs one step per row crossed (at most one per column;
-//! studio, face 256, mip 0: 1.05 -> 0.74 s). Along the line at distance P from the face
+//! studio, face 256, mip 0: 1.05 -> 0.74 s). The two ends of each crossing telescope into
+//! one difference of adjacent rows' prefix sums, which [`ring_rest`] stores: one read per
+//! crossing, not two. Along the line at distance P from the face
 //! centre, the circle's angle is d(theta) = sqrt(1 + P^2) ds / (1 + a^2 + b^2), and with ds
 //! = sqrt(1 + m^2) da (m the slope) and R, o, u, v unit and orthonormal, sqrt(1 + P^2)
 //! sqrt(1 + m^2) = 1 / |R.v| (or |R.u|, the larger): so each face's pieces are weighted by
@@ -253,12 +255,19 @@ pub fn ring_cells(top: &Cubemap, rest: &Cubemap) -> Vec<RingCell> {
 
 /// The rest as mip 0's walk reads it (module doc): per texel of `rest`, its radiance
 /// times w and w, w = 1 / (1 + a^2 + b^2) at the texel centre (the circle's angle per
-/// unit of line length, up to each face's constant), summed along each row from its
-/// start: row j of a face holds the n + 1 prefix sums P_j(0) = 0, P_j(i + 1) = P_j(i) +
-/// T_j(i) (f64, stored f32), so that the line's integral over columns x0..x1 of one row is
-/// F_j(x1) - F_j(x0), F_j the prefix linearly interpolated (the exact antiderivative of the
-/// row's piecewise-constant texels). The six faces face-major, then the six again
-/// transposed (rows along b), so that a walk along either axis reads rows.
+/// unit of line length, up to each face's constant). Row j's prefix sums P_j(0) = 0,
+/// P_j(i + 1) = P_j(i) + T_j(i), linearly interpolated, are the exact antiderivative of the
+/// row's piecewise-constant texels, so the line's integral over x0..x1 of row j is
+/// P_j(x1) - P_j(x0). Summed over the rows a line crosses, the two ends of each crossing
+/// telescope into one term, Q_k = P_k - P_(k-1) at the crossing of rows k - 1 and k (one
+/// read where the rows' two reads were): the walk reads Q at each crossing and P only at
+/// its two ends, which lie on a face's edge (x = 0, where P = 0; x = n, the row's total;
+/// or in row 0 or n - 1, where the line enters or leaves through the bottom or top).
+///
+/// Per face n + 2 rows of n + 1 ([`ring_block`]; f64 sums, stored f32): rows 0..n are Q_j
+/// (Q_0 = P_0), row n is P_(n-1), row n + 1 the rows' totals P_j(n) (n, then a zero). The
+/// six faces face-major, then the six again transposed (rows along b), so that a walk
+/// along either axis reads rows.
 #[must_use]
 pub fn ring_rest(rest: &Cubemap) -> Vec<[f32; 4]> {
     let n = rest.size as usize;
@@ -269,26 +278,64 @@ pub fn ring_rest(rest: &Cubemap) -> Vec<[f32; 4]> {
         let w = 1.0 / (1.0 + a * a + b * b);
         [t[0] * w, t[1] * w, t[2] * w, w]
     };
-    let mut out = Vec::with_capacity(12 * n * (n + 1));
+    let f32s = |v: [f64; 4]| v.map(|x| x as f32);
+    let mut out = Vec::with_capacity(12 * ring_block(n));
     // Row k of face f: along a (texel (x, k)), then in the copy along b (texel (k, x)).
     for (f, along_b) in (0..6).map(|f| (f, false)).chain((0..6).map(|f| (f, true))) {
+        let mut below = vec![[0.0f64; 4]; n + 1];
+        let mut totals = Vec::with_capacity(n + 1);
         for k in 0..n {
-            let mut sum = [0.0f64; 4];
-            out.push([0.0; 4]);
+            let mut row = vec![[0.0f64; 4]; n + 1];
             for x in 0..n {
                 let t = if along_b {
                     texel(f, k, x)
                 } else {
                     texel(f, x, k)
                 };
-                for c in 0..4 {
-                    sum[c] += t[c];
-                }
-                out.push(sum.map(|v| v as f32));
+                row[x + 1] = std::array::from_fn(|c| row[x][c] + t[c]);
             }
+            out.extend(
+                row.iter()
+                    .zip(&below)
+                    .map(|(p, b)| f32s(std::array::from_fn(|c| p[c] - b[c]))),
+            );
+            totals.push(f32s(row[n]));
+            below = row;
         }
+        out.extend(below.iter().map(|p| f32s(*p)));
+        totals.push([0.0; 4]);
+        out.extend(totals);
     }
     out
+}
+
+/// Mip 0's rest as its walk reads it, built once per mip and read by every pass of it and
+/// by both backends.
+#[derive(Clone, Debug)]
+pub struct RingWalk {
+    /// The rest's face size n.
+    pub size: u32,
+    /// [`ring_rest`] of the rest: 12 x [`ring_block`] entries.
+    pub table: Vec<[f32; 4]>,
+}
+
+impl RingWalk {
+    /// The walk's table of `rest` (the probe without the sparse set at the chain's top
+    /// face).
+    #[must_use]
+    pub fn new(rest: &Cubemap) -> Self {
+        RingWalk {
+            size: rest.size,
+            table: ring_rest(rest),
+        }
+    }
+}
+
+/// Entries per face of [`ring_rest`] for a rest of face `n`: n + 2 rows of n + 1 (the n
+/// rows' differences, the last row's prefix sums, the rows' totals).
+#[must_use]
+pub fn ring_block(n: usize) -> usize {
+    (n + 2) * (n + 1)
 }
 
 /// The circle perpendicular to `r` on face `face` (`CubeFace::ALL` order) as the line
@@ -684,5 +731,61 @@ mod tests {
         assert!(p.levels[0].is_ring() && p.levels[0].rest_size == RING_REST_SIZE);
         let sizes: Vec<u32> = p.levels[1..].iter().map(|l| 64 >> l.source_level).collect();
         assert_eq!(sizes, [64, 32, 16, 16]);
+    }
+
+    #[test]
+    fn ring_rest_holds_every_rows_antiderivative() {
+        // Each row's prefix sums are the sum of the differences up to it; the last row's
+        // and the totals are stored as themselves (the walk's ends).
+        let n = 8usize;
+        let mut rest = Cubemap::new(n as u32);
+        for (k, t) in rest.texels.iter_mut().enumerate() {
+            let v = ((k * 7919) % 97) as f32 * 0.25 + 1.0;
+            *t = [v, 2.0 * v, 0.5 * v];
+        }
+        let table = ring_rest(&rest);
+        let block = ring_block(n);
+        assert_eq!(table.len(), 12 * block);
+        let stride = n + 1;
+        for copy in 0..12 {
+            let (f, transposed) = (copy % 6, copy >= 6);
+            let t = &table[copy * block..(copy + 1) * block];
+            let mut prefix = vec![[0.0f64; 4]; stride];
+            for j in 0..n {
+                for x in 0..=n {
+                    for c in 0..4 {
+                        prefix[x][c] += f64::from(t[j * stride + x][c]);
+                    }
+                }
+                // P_j(x) from the texels, weighted as the walk reads them.
+                let mut want = [0.0f64; 4];
+                for x in 0..=n {
+                    for c in 0..4 {
+                        let got = prefix[x][c];
+                        assert!((got - want[c]).abs() <= 1e-5 * want[c].abs().max(1.0));
+                    }
+                    if j == n - 1 {
+                        for c in 0..4 {
+                            let last = f64::from(t[n * stride + x][c]);
+                            assert!((last - want[c]).abs() <= 1e-5 * want[c].abs().max(1.0));
+                        }
+                    }
+                    if x < n {
+                        let (i, jj) = if transposed { (j, x) } else { (x, j) };
+                        let coord = |k: usize| 2.0 * (k as f64 + 0.5) / n as f64 - 1.0;
+                        let w = 1.0 / (1.0 + coord(i).powi(2) + coord(jj).powi(2));
+                        let v = rest.texels[(f * n + jj) * n + i].map(f64::from);
+                        for c in 0..3 {
+                            want[c] += v[c] * w;
+                        }
+                        want[3] += w;
+                    }
+                }
+                for c in 0..4 {
+                    let total = f64::from(t[(n + 1) * stride + j][c]);
+                    assert!((total - want[c]).abs() <= 1e-5 * want[c].abs());
+                }
+            }
+        }
     }
 }

@@ -10,8 +10,8 @@ use super::fastpow;
 use super::specular::VECTOR_UNIT;
 use crate::math::direction::{cube_texel_direction, CubeFace};
 use crate::plan::charlie::{
-    face_line, kernel_norm, ring_cell_runs, ring_rest as ring_rest_texels, CharlieLevel,
-    CharliePart, RingCell,
+    face_line, kernel_norm, ring_block, ring_cell_runs, CharlieLevel, CharliePart, RingCell,
+    RingWalk,
 };
 use crate::plan::fast::{tiles_per_side, TileRuns, TILE};
 use crate::plan::source::{SourcePyramid, SourceSet};
@@ -196,27 +196,30 @@ pub fn ring_arc(r: [f32; 3], m: f32, cell: &RingCell) -> f32 {
     (hi - lo).atan2(1.0 + hi * lo)
 }
 
-/// The rest's mean along the great circle perpendicular to `r`: `rest` is
-/// `plan::charlie::ring_rest` of a cube of face `n` (each row's prefix sums); on each face
-/// the circle's line (`plan::charlie::face_line`) is taken along the axis it is at most
-/// 45 deg to, row by row: between two row crossings it lies in one row, where its
-/// integral is the difference of the row's antiderivative at the crossings (exactly the
-/// texels' pieces, each column split between the at most two rows it crosses), and the
+/// The rest's mean along the great circle perpendicular to `r`: `walk` holds
+/// `plan::charlie::ring_rest` of a cube of face n (per row the difference of its prefix
+/// sums and the row's below); on each face the circle's line (`plan::charlie::face_line`)
+/// is taken along the axis it is at most 45 deg to, row by row: between two row crossings
+/// it lies in one row, where its integral is the difference of the row's antiderivative
+/// at the crossings (exactly the texels' pieces, each column split between the at most two
+/// rows it crosses). Summed along the line, each crossing's two reads telescope into one
+/// (the rows' difference there), and the line's ends read the antiderivative itself; the
 /// face's integral is weighted by 1 / |its larger coefficient| (derivation in
-/// `plan::charlie`). The cost is one step per row crossed, at most one per column.
+/// `plan::charlie`). The cost is one read per row crossed, at most one per column.
 #[must_use]
-pub fn ring_rest(rest: &[Vec4], n: u32, r: [f32; 3]) -> [f32; 3] {
+pub fn ring_rest(walk: &RingWalk, r: [f32; 3]) -> [f32; 3] {
+    let n = walk.size;
     let nf = n as f32;
-    let (nu, stride) = (n as usize, n as usize + 1);
+    let (nu, stride, block) = (n as usize, n as usize + 1, ring_block(n as usize));
     let mut acc = Vec4::ZERO;
     for face in 0..6 {
         let [ro, ru, rv] = face_line(face, r);
         // Along a (rows of constant b) where |slope| = |ru / rv| <= 1, else along b, in
         // the transposed copy (`plan::charlie::ring_rest`).
         let (p, q, base) = if rv.abs() >= ru.abs() {
-            (ru, rv, face * nu * stride)
+            (ru, rv, face * block)
         } else {
-            (rv, ru, (6 + face) * nu * stride)
+            (rv, ru, (6 + face) * block)
         };
         // The line is |ro| / |(ru, rv)| >= |ro| / (sqrt 2 |q|) from the face centre: past
         // the half-diagonal sqrt 2 (|ro| > 2 |q|) it misses the face.
@@ -237,31 +240,46 @@ pub fn ring_rest(rest: &[Vec4], n: u32, r: [f32; 3]) -> [f32; 3] {
         if xs >= xe {
             continue;
         }
-        let prefix = &rest[base..base + nu * stride];
+        let table = &walk.table[base..base + block];
         // (i32 rows and columns: one conversion instruction each way.)
         let top = n as i32 - 1;
         let row = |y: f32| (y as i32).clamp(0, top);
-        // Row j's antiderivative at x in [0, n]: its prefix sums linearly interpolated.
-        let antiderivative = |j: i32, x: f32| {
+        // Row j of the table at x in [0, n], linearly interpolated.
+        let lerp = |j: usize, x: f32| {
             let i = (x as i32).clamp(0, top);
-            let at = j as usize * stride + i as usize;
-            let (lo, hi) = (prefix[at], prefix[at + 1]);
+            let at = j * stride + i as usize;
+            let (lo, hi) = (Vec4::from(table[at]), Vec4::from(table[at + 1]));
             lo + (hi - lo) * (x - i as f32)
         };
+        // Row j's antiderivative at an end of the line: 0 at x = 0, the row's total at
+        // x = n, else the line enters or leaves through the bottom or the top edge, in
+        // row 0 (whose differences are its prefix sums) or n - 1 (row n of the table).
+        let end = |j: i32, x: f32| {
+            if x <= 0.0 {
+                Vec4::ZERO
+            } else if x >= nf {
+                Vec4::from(table[(nu + 1) * stride + j as usize])
+            } else {
+                lerp(if j == 0 { 0 } else { nu }, x)
+            }
+        };
         let (js, je) = (row(y0 + m * xs), row(y0 + m * xe));
-        let mut sum = Vec4::ZERO;
-        let (mut j, mut xa) = (js, xs);
+        let mut sum = end(je, xe) - end(js, xs);
         if js != je {
+            // Into the next row at y = j + 1 going up, y = j going down: the crossing
+            // adds P_j - P_(j+1) going up, P_j - P_(j-1) going down, -/+ the difference
+            // row j + edge holds.
             let (step, edge) = if je > js { (1, 1) } else { (-1, 0) };
             let inv_m = 1.0 / m;
+            let (mut j, mut xa) = (js, xs);
+            let mut crossed = Vec4::ZERO;
             while j != je {
-                // The crossing into the next row: y = j + 1 going up, y = j going down.
                 let xb = (((j + edge) as f32 - y0) * inv_m).clamp(xa, xe);
-                sum += antiderivative(j, xb) - antiderivative(j, xa);
+                crossed += lerp((j + edge) as usize, xb);
                 (j, xa) = (j + step, xb);
             }
+            sum -= crossed * step as f32;
         }
-        sum += antiderivative(j, xe) - antiderivative(j, xa);
         acc += sum / q.abs();
     }
     [acc.x / acc.w, acc.y / acc.w, acc.z / acc.w]
@@ -288,27 +306,18 @@ pub fn ring_cells_at(cells: &[RingCell], runs: &[[u32; 2]], r: [f32; 3]) -> [f32
     out
 }
 
-/// `plan::charlie::ring_rest` of `rest` as SIMD lanes.
-fn walk_texels(rest: &Cubemap) -> Vec<Vec4> {
-    ring_rest_texels(rest)
-        .into_iter()
-        .map(Vec4::from_array)
-        .collect()
-}
-
 /// Mip 0's rest ring (no cells) at the full size of `level` for the texels `list`
 /// (indices into a cube of face `level.size`, face-major, row-major): the ridge
 /// check's tiles (`plan::charlie::failed_tiles`). Each texel is independent.
 #[must_use]
-pub fn ring_list(rest: &Cubemap, level: &CharlieLevel, list: &[u32]) -> Vec<[f32; 3]> {
+pub fn ring_list(walk: &RingWalk, level: &CharlieLevel, list: &[u32]) -> Vec<[f32; 3]> {
     let size = level.size;
-    let walk = walk_texels(rest);
     list.par_iter()
         .map(|&k| {
             let face = CubeFace::ALL[(k / (size * size)) as usize % 6];
             let (i, j) = (k % size, (k / size) % size);
             let d = cube_texel_direction(face, i, j, size).as_vec3().to_array();
-            ring_rest(&walk, rest.size, d)
+            ring_rest(walk, d)
         })
         .collect()
 }
@@ -322,7 +331,7 @@ pub fn prefilter_charlie(
     pyramid: &SourcePyramid,
     sun: &SourceSet,
     tree: &SparseTree,
-    rest: &Cubemap,
+    walk: Option<&RingWalk>,
     cells: &[RingCell],
     level: &CharlieLevel,
     part: CharliePart,
@@ -341,7 +350,7 @@ pub fn prefilter_charlie(
     };
     // Mip 0: the rest walked (not for the sparse set's part alone), and the cells each
     // output tile reaches.
-    let walk = (level.is_ring() && part != CharliePart::Sun).then(|| walk_texels(rest));
+    let walk = walk.filter(|_| level.is_ring() && part != CharliePart::Sun);
     let cell_runs = if level.is_ring() && !cells.is_empty() {
         ring_cell_runs(cells, size)
     } else {
@@ -406,9 +415,7 @@ pub fn prefilter_charlie(
             let d = direction(k);
             let (f, i, j) = (k / (size * size), k % size, (k / size) % size);
             let tile = ((f * per_side + j / t) * per_side + i / t) as usize;
-            let mut v = walk
-                .as_ref()
-                .map_or([0.0; 3], |w| ring_rest(w, rest.size, d));
+            let mut v = walk.as_ref().map_or([0.0; 3], |w| ring_rest(w, d));
             if let Some(&[a, b]) = cell_runs.tiles.get(tile) {
                 let c = ring_cells_at(cells, &cell_runs.runs[a as usize..b as usize], d);
                 for ch in 0..3 {

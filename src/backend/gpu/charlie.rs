@@ -5,7 +5,7 @@
 
 use crate::backend::gpu::specular::GpuSources;
 use crate::backend::gpu::GpuContext;
-use crate::plan::charlie::{ring_cell_runs, ring_rest, CharlieLevel, CharliePart, RingCell};
+use crate::plan::charlie::{ring_cell_runs, CharlieLevel, CharliePart, RingCell, RingWalk};
 use crate::plan::fast::TileRuns;
 use crate::plan::source::SourcePyramid;
 use crate::plan::sparse::SparseTree;
@@ -43,7 +43,7 @@ pub struct Params {
 /// The resources of one Charlie pass that differ between the lobes and the ring.
 struct Pass<'a> {
     /// The ring's rest, `plan::charlie::ring_rest` (one dummy texel for the lobes).
-    top: Vec<[f32; 4]>,
+    top: &'a [[f32; 4]],
     /// The ring cells, 6 x vec4 each (one dummy for the lobes).
     cells: Vec<[f32; 4]>,
     /// The lobes' or the ring cells' tile runs, or the ring's texel list.
@@ -63,10 +63,7 @@ fn run(ctx: &GpuContext, pass: Pass<'_>) -> Result<Vec<[f32; 4]>> {
         "the ring cells",
         std::mem::size_of_val(&pass.cells[..]) as u64,
     )?;
-    ctx.check_binding(
-        "the ring's rest",
-        std::mem::size_of_val(&pass.top[..]) as u64,
-    )?;
+    ctx.check_binding("the ring's rest", std::mem::size_of_val(pass.top) as u64)?;
     ctx.check_binding(
         "the Charlie tile runs",
         std::mem::size_of_val(&pass.runs[..]) as u64,
@@ -79,7 +76,7 @@ fn run(ctx: &GpuContext, pass: Pass<'_>) -> Result<Vec<[f32; 4]>> {
     let out_bytes = total.max(1) * 16;
     ctx.check_binding("the Charlie output", out_bytes)?;
     let pipeline = super::pipeline(ctx, "charlie")?;
-    let top_buf = super::storage(ctx, "charlie rest", &pass.top);
+    let top_buf = super::storage(ctx, "charlie rest", pass.top);
     let cell_buf = super::storage(ctx, "charlie ring cells", &pass.cells);
     let tiles_buf = super::storage(ctx, "charlie tiles", &pass.tiles);
     let runs_buf = super::storage(ctx, "charlie runs", &pass.runs);
@@ -129,7 +126,7 @@ fn run(ctx: &GpuContext, pass: Pass<'_>) -> Result<Vec<[f32; 4]>> {
 }
 
 /// One Charlie mip (`backend::cpu::charlie::prefilter_charlie` on the GPU): mips >= 1
-/// from the plan's pyramid level and the sparse set, mip 0 from `rest` and `cells`;
+/// from the plan's pyramid level and the sparse set, mip 0 from `walk` and `cells`;
 /// `part` of it (`CharlieLevel::passes`).
 ///
 /// # Errors
@@ -143,7 +140,7 @@ pub fn prefilter_charlie(
     sources: &GpuSources,
     pyramid: &SourcePyramid,
     tree: &SparseTree,
-    rest: &Cubemap,
+    walk: Option<&RingWalk>,
     cells: &[RingCell],
     level: &CharlieLevel,
     part: CharliePart,
@@ -180,12 +177,8 @@ pub fn prefilter_charlie(
     } else {
         level.tile_runs(pyramid.sizes())
     });
-    let walk = ring && !sun_only;
-    let top: Vec<[f32; 4]> = if walk {
-        ring_rest(rest)
-    } else {
-        vec![[0.0; 4]]
-    };
+    let walk = walk.filter(|_| ring && !sun_only);
+    let top: &[[f32; 4]] = walk.map_or(&[[0.0; 4]], |w| &w.table);
     // 6 x vec4 per cell (shaders/charlie.wgsl, `cells`).
     let mut cell_words: Vec<[f32; 4]> = cells
         .iter()
@@ -219,7 +212,7 @@ pub fn prefilter_charlie(
                 },
                 half_k: level.half_k as f32,
                 ring: u32::from(ring),
-                top_size: if walk { rest.size } else { 0 },
+                top_size: walk.map_or(0, |w| w.size),
                 tiles_per_side: if ring && cells.is_empty() {
                     0
                 } else {
@@ -263,7 +256,7 @@ const LIST_CHUNK: u32 = 64 * 65_535;
 pub fn ring_list(
     ctx: &GpuContext,
     sources: &GpuSources,
-    rest: &Cubemap,
+    walk: &RingWalk,
     level: &CharlieLevel,
     list: &[u32],
 ) -> Result<Vec<[f32; 3]>> {
@@ -277,7 +270,7 @@ pub fn ring_list(
                 sun_count: 0,
                 half_k: 0.0,
                 ring: 1,
-                top_size: rest.size,
+                top_size: walk.size,
                 tiles_per_side: 0,
             };
             (params, (len - c * LIST_CHUNK).min(LIST_CHUNK))
@@ -290,7 +283,7 @@ pub fn ring_list(
     let values = run(
         ctx,
         Pass {
-            top: ring_rest(rest),
+            top: &walk.table,
             cells: vec![[0.0; 4]],
             tiles,
             runs: vec![[0u32; 2]],
