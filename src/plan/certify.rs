@@ -58,9 +58,22 @@ pub struct Certified {
 struct Kernel {
     a2: f64,
     c: f64,
+    /// K'(0) = 1 / (a2 + c)^2, the slope of the kink at the horizon (once per kernel:
+    /// every term's estimate reads it).
+    kink: f64,
 }
 
 impl Kernel {
+    /// The kernel for alpha^2 = `a2` (<= 1): c = (1 - a2) / 2.
+    fn new(a2: f64) -> Self {
+        let c = 0.5 * (1.0 - a2);
+        Kernel {
+            a2,
+            c,
+            kink: 1.0 / (a2 + c).powi(2),
+        }
+    }
+
     /// (K, K', K'', Lap K) at mu on the unit sphere (K and its derivatives in mu:
     /// K' = 1 / t^2 + 2 c mu / t^3, K'' = 4 c / t^3 + 6 c^2 mu / t^4), all 0 for mu <= 0.
     fn at(self, mu: f64) -> (f64, f64, f64, f64) {
@@ -73,11 +86,16 @@ impl Kernel {
         let k2 = (4.0 * self.c + 6.0 * self.c * self.c * mu * inv) * i3;
         (mu * i2, k1, k2, (1.0 - mu * mu) * k2 - 2.0 * mu * k1)
     }
+}
 
-    /// K'(0): the slope of the kink at the horizon.
-    fn kink(self) -> f64 {
-        1.0 / (self.a2 + self.c).powi(2)
-    }
+/// K, K', K'' at one point of a tile for one term, with the term's mu = R.c_i there:
+/// the cut's sums evaluate them first, and the term's estimate reads them again.
+type KernelAt = (f64, f64, f64, f64);
+
+/// [`Kernel::at`] with mu in front: what [`TermError::at_with`] takes.
+fn kernel_at(kernel: Kernel, mu: f64) -> KernelAt {
+    let (k0, k1, k2, _) = kernel.at(mu);
+    (mu, k0, k1, k2)
 }
 
 /// x = R.(d - c)'s mean and mean square under one weight of a texel's
@@ -164,9 +182,20 @@ impl TermError {
 
     /// W_i (L_i a_i - P b_i) at R, per channel, for the pyramid's own mean `own` = P
     /// there (0 where the texel is wholly below R's horizon).
+    #[cfg(test)]
     fn at(&self, kernel: Kernel, r: DVec3, own: [f64; 3]) -> [f64; 3] {
+        self.at_with(kernel, r, kernel_at(kernel, r.dot(self.d)), own)
+    }
+
+    /// [`TermError::at`] given the kernel at mu = R.c_i (`kernel_at`).
+    fn at_with(
+        &self,
+        kernel: Kernel,
+        r: DVec3,
+        (mu, k0, k1, k2): KernelAt,
+        own: [f64; 3],
+    ) -> [f64; 3] {
         let rho = self.rho;
-        let mu = r.dot(self.d);
         if mu < -rho {
             return [0.0; 3];
         }
@@ -176,7 +205,6 @@ impl TermError {
         // kernel's scale (K'' x / K' < 1/20: the rational K's higher derivatives grow by
         // the same ratio per order) the series about c_i is the same to a few percent of
         // the term's error, and cheaper.
-        let (k0, k1, k2, _) = kernel.at(mu);
         let mean_of = |m: &[f64; 9]| {
             let (x, x2) = moments_along(m, r);
             if (k2 * x).abs() < 0.05 * k1 {
@@ -196,7 +224,7 @@ impl TermError {
             }
         };
         let kink = if mu.abs() < rho {
-            kernel.kink() * (rho - mu.abs()).powi(2) / (4.0 * rho)
+            kernel.kink * (rho - mu.abs()).powi(2) / (4.0 * rho)
         } else {
             0.0
         };
@@ -220,10 +248,7 @@ pub fn certify(
     tolerance: f64,
 ) -> Certified {
     let a2 = (alpha * alpha).min(1.0);
-    let kernel = Kernel {
-        a2,
-        c: 0.5 * (1.0 - a2),
-    };
+    let kernel = Kernel::new(a2);
     let sizes = pyramid.sizes();
     let offsets = level_offsets(sizes);
     let all = pyramid.all();
@@ -240,20 +265,22 @@ pub fn certify(
     let lum = |v: [f64; 3]| (0..3).map(|c| LUMINANCE[c] * v[c]).sum::<f64>();
     let mean = pyramid.mean_luminance();
     // A term's estimated error at the five points (per channel, unnormalised: over D).
-    let contribution = |term: Term, pts: &Points| -> [[f64; 3]; SLOTS] {
+    // `at`: the kernel at the five points where the cut's sums have it (else None).
+    let contribution = |term: Term, pts: &Points, at: Option<&[KernelAt; 5]>| {
         let t = TermError::new(pyramid, &offsets, term);
         let mut out = [[0.0f64; 3]; SLOTS];
         if pts.dirs[0].dot(t.d).abs() < t.rho + pts.reach
             && lum(t.l_i) > BAND_RATIO * mean
             && pts.dirs.iter().all(|r| r.dot(t.d).abs() >= 0.5 * t.rho)
         {
-            let kink = kernel.kink() * t.rho / 4.0;
+            let kink = kernel.kink * t.rho / 4.0;
             for c in 0..3 {
                 out[BAND][c] = t.w * (t.l_i[c] - pts.own[0][c]).max(0.0) * kink;
             }
         }
         for (p, r) in pts.dirs.iter().enumerate() {
-            out[p] = t.at(kernel, *r, pts.own[p]);
+            let k = at.map_or_else(|| kernel_at(kernel, r.dot(t.d)), |a| a[p]);
+            out[p] = t.at_with(kernel, *r, k, pts.own[p]);
         }
         out
     };
@@ -294,11 +321,14 @@ pub fn certify(
             let dirs = texels.map(|(i, j)| cube_texel_direction(face, i, j, size));
             // The pyramid's own mean and the weights' sum at the points, over the cut.
             let (mut num, mut den) = ([[0.0f64; 3]; 5], [0.0f64; 5]);
+            let mut kernels: Vec<[KernelAt; 5]> = Vec::with_capacity(terms.len());
             for &term in &terms {
                 let g = term_at(term);
                 let d = dir(g);
-                for (p, r) in dirs.iter().enumerate() {
-                    let (kv, ..) = kernel.at(r.dot(d));
+                let at = dirs.map(|r| kernel_at(kernel, r.dot(d)));
+                kernels.push(at);
+                for p in 0..5 {
+                    let kv = at[p].1;
                     den[p] += kv * f64::from(all.omega[g]);
                     for c in 0..3 {
                         num[p][c] += kv * f64::from(all.weighted[c][g]);
@@ -343,15 +373,16 @@ pub fn certify(
             let mut changed = false;
             // Each term's contribution, kept with it so that a refinement only evaluates
             // the new terms; the sums over the cut updated as terms are replaced.
-            let mut per: Vec<[[f64; 3]; SLOTS]> =
-                terms.iter().map(|&t| contribution(t, &pts)).collect();
+            let mut per: Vec<[[f64; 3]; SLOTS]> = terms
+                .iter()
+                .zip(&kernels)
+                .map(|(&t, at)| contribution(t, &pts, Some(at)))
+                .collect();
             let refinable_share =
                 |t: Term, v: &[[f64; 3]; SLOTS]| if t.0 > 0 { share(v, &pts) } else { 0.0 };
-            let mut shares: Vec<f64> = terms
-                .iter()
-                .zip(&per)
-                .map(|(&t, v)| refinable_share(t, v))
-                .collect();
+            // Each term's own share, wanted only where the tile is refined (most tiles
+            // pass as they are): taken at the first refinement.
+            let mut shares: Vec<f64> = Vec::new();
             let mut sums = [[0.0f64; 3]; SLOTS];
             for v in &per {
                 for p in 0..SLOTS {
@@ -363,6 +394,13 @@ pub fn certify(
             for _round in 0..sizes.len() {
                 if share(&sums, &pts) <= 1.0 {
                     break;
+                }
+                if !changed {
+                    shares = terms
+                        .iter()
+                        .zip(&per)
+                        .map(|(&t, v)| refinable_share(t, v))
+                        .collect();
                 }
                 // Refine the terms that carry the most of it: every refinable term whose
                 // own share is at least an eighth of the largest.
@@ -381,7 +419,7 @@ pub fn certify(
                             }
                         }
                         for child in (0..4).map(|c| (l - 1, 4 * i + c)) {
-                            let v = contribution(child, &pts);
+                            let v = contribution(child, &pts, None);
                             for p in 0..SLOTS {
                                 for c in 0..3 {
                                     sums[p][c] += v[p][c];
@@ -482,10 +520,7 @@ mod tests {
         let (mut worst, mut checked) = (0.0f64, 0);
         for alpha in [0.02f64, 0.1, 0.4] {
             let a2 = alpha * alpha;
-            let kernel = Kernel {
-                a2,
-                c: 0.5 * (1.0 - a2),
-            };
+            let kernel = Kernel::new(a2);
             for l in 1..=3usize {
                 let count = 6 * sizes[l] * sizes[l];
                 let mut sky = 0;
