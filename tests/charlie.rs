@@ -220,3 +220,65 @@ fn cpu_and_gpu_agree_at_face_256_with_a_sun() {
         assert!(worst.0 <= 5e-3, "mip {m}: texel {k} differs by {}", worst.0);
     }
 }
+
+/// The seed and member count of a family test: `IBLBAKE_FAMILY=seed,count` names them,
+/// else the clock's seed and `count` members.
+fn family_seed(count: usize) -> (u64, usize) {
+    match std::env::var("IBLBAKE_FAMILY") {
+        Ok(spec) => {
+            let v: Vec<u64> = spec.split(',').map(|s| s.trim().parse().unwrap()).collect();
+            (v[0], v.get(1).map_or(count, |&c| c as usize))
+        }
+        Err(_) => (
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .unwrap()
+                .as_secs(),
+            count,
+        ),
+    }
+}
+
+/// The default's Charlie cube on a fresh draw of the generated sun family
+/// (`bench::family`: discs at poles, seams, cube edges and corners, strips, suns holding
+/// up to 99.9 % of the energy), at face 256 where mip 0's ring and mip 1's lobe are
+/// summed coarser and upsampled: every mip <= 1 % rel-RMSE against the brute force at
+/// 512 seeded random texels and at the brightest 1 % (where a sun's ring or lobe
+/// lands), and p99 per texel <= 1 %. The seed is printed (rerun with `IBLBAKE_FAMILY`).
+#[test]
+#[ignore = "slow: ~60 s, generated probes against the f64 brute force"]
+fn the_default_holds_on_a_fresh_seeded_family() {
+    let (seed, count) = family_seed(2);
+    eprintln!("charlie family seed {seed}, {count} members (rerun: IBLBAKE_FAMILY={seed},{count})");
+    let face = 256;
+    let plan = SpecularPlan::new(face, 8, RoughnessMapping::Linear).unwrap();
+    let mut failures = Vec::new();
+    for m in iblbake::bench::family::family(seed, count, &[(512, 256)]) {
+        let probe = m.probe();
+        let got = charlie_products(&probe, face, &crate::gpu::CPU);
+        let reference = CharlieReference::new(&probe, face);
+        for (mip, (cube, level)) in got.iter().zip(&plan.levels).enumerate() {
+            let r = level.perceptual_roughness;
+            let [random, bright] = reference.check(cube, r, 512, seed ^ mip as u64);
+            eprintln!(
+                "  {:44} mip {mip}: random {:.3} % (p99 {:.3} %), brightest {:.3} % (p99 {:.3} %)",
+                m.name,
+                100.0 * random.rel_rmse,
+                100.0 * random.p99_rel,
+                100.0 * bright.rel_rmse,
+                100.0 * bright.p99_rel
+            );
+            let worst = random.rel_rmse.max(bright.rel_rmse);
+            let p99 = random.p99_rel.max(bright.p99_rel);
+            if worst > 0.01 || p99 > 0.01 {
+                failures.push(format!(
+                    "{} mip {mip}: rel-RMSE {:.3} % p99 {:.3} %",
+                    m.name,
+                    100.0 * worst,
+                    100.0 * p99
+                ));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "seed {seed}:\n{}", failures.join("\n"));
+}
