@@ -167,7 +167,7 @@ complete -c iblbake -n "__fish_iblbake_using_subcommand bench" -l face -d 'With 
 complete -c iblbake -n "__fish_iblbake_using_subcommand bench" -l quick -d 'The presets only (no sweep)'
 complete -c iblbake -n "__fish_iblbake_using_subcommand bench" -l no-scaling -d 'Skip the scaling series (face 64..2048, probe 1024x512..8192x4096)'
 complete -c iblbake -n "__fish_iblbake_using_subcommand bench" -l formats -d 'Only the size axis: bytes, encode time and decoded error per cube format x zstd level of the sunset\'s (else the first probe\'s) specular cube at face 256 and 1024 (64 with --quick), into <output>-formats'
-complete -c iblbake -n "__fish_iblbake_using_subcommand bench" -l charlie -d 'Only the Charlie (sheen) cube: per probe, preset (draft, default) and face (128, 256, 512), every mip\'s median time beside its error against the brute force, written to charlie.md in the report folder'
+complete -c iblbake -n "__fish_iblbake_using_subcommand bench" -l charlie -d 'Only the Charlie (sheen) cube: per probe, preset (draft, default) and face (128, 256, 512), every mip\'s median time beside its error against the brute force, written to charlie.md in the report folder. With --family SEED,COUNT: the family\'s members (512x256 and 1024x512) after the probes'
 complete -c iblbake -n "__fish_iblbake_using_subcommand bench" -s h -l help -d 'Print help'
 complete -c iblbake -n "__fish_iblbake_using_subcommand bench" -s V -l version -d 'Print version'
 complete -c iblbake -n "__fish_iblbake_using_subcommand generate" -s o -l output -d 'The folder to write under (the repository\'s root: docs/ is made below it)' -r -F

@@ -183,42 +183,64 @@ impl CharlieReference {
     }
 }
 
-/// The Charlie section as markdown: per probe, preset and face, every mip's median time over
-/// `runs` in-process CPU bakes and its error at 512 random and the brightest texels.
+/// One input of the Charlie section: a probe file, or a generated member
+/// ([`super::family`]).
+pub enum CharlieInput {
+    /// A probe on disk.
+    File(std::path::PathBuf),
+    /// A member of the generated sun family.
+    Member(super::family::Member),
+}
+
+impl CharlieInput {
+    /// Its name in the table and the probe.
+    fn load(&self) -> Result<(String, Equirect)> {
+        match self {
+            CharlieInput::File(path) => {
+                let bytes = std::fs::read(path).map_err(|e| crate::Error::io(path, e))?;
+                let probe = crate::io::decode_probe(path, &bytes)?;
+                let name = path.file_name().map_or_else(
+                    || path.display().to_string(),
+                    |n| n.to_string_lossy().into_owned(),
+                );
+                Ok((name, probe))
+            }
+            CharlieInput::Member(m) => Ok((m.name.clone(), m.probe())),
+        }
+    }
+}
+
+/// One preset's and face's worst over the inputs.
+#[derive(Clone, Copy, Debug, Default)]
+struct Worst {
+    random: f64,
+    p99: f64,
+    bright: f64,
+    seconds: f64,
+}
+
+/// The Charlie section as markdown: per preset and face the worst over every input,
+/// then per input, preset and face every mip's median time over `runs` in-process CPU
+/// bakes and its error at 512 random and the brightest texels.
 ///
 /// # Errors
 /// As the bake and the probe's decode.
 pub fn charlie_section(
-    probes: &[std::path::PathBuf],
+    inputs: &[CharlieInput],
     presets: &[Preset],
     faces: &[u32],
     runs: usize,
     say: &dyn Fn(&str),
 ) -> Result<String> {
     let mut text = String::new();
-    let _ = writeln!(
-        text,
-        "## The Charlie (sheen) cube\n\n\
-         Every mip against the brute force (`bench::charlie`, f64: every probe texel, or on \
-         mip 0 the exact ring through the level-0 reference) at 512 seeded random texels \
-         (rel-RMSE, p99 per texel) and at the brightest 1 % of the mip (at most 512; \
-         rel-RMSE). Time: median of {runs} in-process CPU bakes of the Charlie chain \
-         (level 0 and the pyramid, shared with the specular cube, not included), this \
-         machine, shared.\n\n\
-         | probe | preset | face | mip | r | random rel-RMSE % | p99 % | brightest rel-RMSE % | time (s) |\n\
-         |---|---|---|---|---|---|---|---|---|"
-    );
-    for path in probes {
-        let bytes = std::fs::read(path).map_err(|e| crate::Error::io(path, e))?;
-        let probe = crate::io::decode_probe(path, &bytes)?;
-        let name = path.file_name().map_or_else(
-            || path.display().to_string(),
-            |n| n.to_string_lossy().into_owned(),
-        );
-        for (preset, &face) in presets
-            .iter()
-            .flat_map(|p| faces.iter().map(move |f| (*p, f)))
-        {
+    let cases: Vec<(Preset, u32)> = presets
+        .iter()
+        .flat_map(|p| faces.iter().map(move |f| (*p, *f)))
+        .collect();
+    let mut worst = vec![Worst::default(); cases.len()];
+    for input in inputs {
+        let (name, probe) = input.load()?;
+        for (&(preset, face), worst) in cases.iter().zip(&mut worst) {
             let mut settings = BakeSettings::build(&BakeOptions {
                 size: face,
                 outputs: vec![Output::Charlie],
@@ -257,6 +279,9 @@ pub fn charlie_section(
                 let median = t.get(t.len() / 2).copied().unwrap_or(0.0);
                 total += median;
                 let [random, bright] = reference.check(cube, r, 512, 0xC4A7 + m as u64);
+                worst.random = worst.random.max(random.rel_rmse);
+                worst.p99 = worst.p99.max(random.p99_rel);
+                worst.bright = worst.bright.max(bright.rel_rmse);
                 let _ = writeln!(
                     text,
                     "| {name} | {pn} | {face} | {m} | {r:.3} | {:.3} | {:.3} | {:.3} | {median:.3} |",
@@ -271,11 +296,44 @@ pub fn charlie_section(
                     100.0 * bright.rel_rmse
                 ));
             }
+            worst.seconds = worst.seconds.max(total);
             let _ = writeln!(
                 text,
                 "| {name} | {pn} | {face} | all | | | | | **{total:.3}** |"
             );
         }
     }
-    Ok(text)
+    let mut head = String::new();
+    let _ = writeln!(
+        head,
+        "## The Charlie (sheen) cube\n\n\
+         Every mip against the brute force (`bench::charlie`, f64: every probe texel, or on \
+         mip 0 the exact ring through the level-0 reference) at 512 seeded random texels \
+         (rel-RMSE, p99 per texel) and at the brightest 1 % of the mip (at most 512; \
+         rel-RMSE). Time: median of {runs} in-process CPU bakes of the Charlie chain \
+         (level 0 and the pyramid, shared with the specular cube, not included), this \
+         machine, shared. Inputs: {}.\n\n\
+         ### The worst over every input, per preset and face\n\n\
+         | preset | face | worst random rel-RMSE % | worst p99 % | worst brightest rel-RMSE % | slowest chain (s) |\n\
+         |---|---|---|---|---|---|",
+        inputs.len()
+    );
+    for (&(preset, face), w) in cases.iter().zip(&worst) {
+        let _ = writeln!(
+            head,
+            "| {} | {face} | {:.3} | {:.3} | {:.3} | {:.3} |",
+            preset.name(),
+            100.0 * w.random,
+            100.0 * w.p99,
+            100.0 * w.bright,
+            w.seconds
+        );
+    }
+    let _ = writeln!(
+        head,
+        "\n### Every input, every mip\n\n\
+         | probe | preset | face | mip | r | random rel-RMSE % | p99 % | brightest rel-RMSE % | time (s) |\n\
+         |---|---|---|---|---|---|---|---|---|"
+    );
+    Ok(head + &text)
 }

@@ -29,8 +29,8 @@ pub struct Args {
     /// Only the generated sun family: SEED,COUNT members at 512x256 and 1024x512, every
     /// preset, every mip against the independent checker, written to family.md in the
     /// report folder (minutes per member).
-    #[arg(long, value_name = "SEED,COUNT")]
-    family: Option<String>,
+    #[arg(long, value_name = "SEED,COUNT", value_parser = parse_family)]
+    family: Option<(u64, usize)>,
     /// Only the size axis: bytes, encode time and decoded error per cube format x zstd
     /// level of the sunset's (else the first probe's) specular cube at face 256 and
     /// 1024 (64 with --quick), into <output>-formats.
@@ -39,11 +39,26 @@ pub struct Args {
     /// Only the Charlie (sheen) cube: per probe, preset (draft, default) and face (128,
     /// 256, 512), every mip's median time beside its error against the brute force,
     /// written to charlie.md in the report folder.
-    #[arg(long, conflicts_with_all = ["family", "formats"])]
+    /// With --family SEED,COUNT: the family's members (512x256 and 1024x512) after the
+    /// probes.
+    #[arg(long, conflicts_with = "formats")]
     charlie: bool,
     /// With --formats or --charlie: the faces to run instead (comma-separated).
     #[arg(long, value_delimiter = ',')]
     face: Vec<u32>,
+}
+
+/// The generated family's probe sizes (`--family`).
+const FAMILY_SIZES: &[(u32, u32)] = &[(512, 256), (1024, 512)];
+
+/// `--family SEED,COUNT`.
+fn parse_family(spec: &str) -> std::result::Result<(u64, usize), String> {
+    let bad = || format!("want SEED,COUNT (e.g. 1,6), got {spec:?}");
+    let (seed, count) = spec.split_once(',').ok_or_else(bad)?;
+    Ok((
+        seed.trim().parse().map_err(|_| bad())?,
+        count.trim().parse().map_err(|_| bad())?,
+    ))
 }
 
 pub fn run(args: &Args) -> Result<()> {
@@ -101,41 +116,25 @@ pub fn run(args: &Args) -> Result<()> {
     };
     // The GPU backend is benched too when an adapter opens (a software one included:
     // its figures say what it is).
-    if let Some(spec) = &args.family {
-        let bad = || anyhow::anyhow!("invalid --family {spec:?}: want SEED,COUNT (e.g. 1,6)");
-        let (seed, count) = spec.split_once(',').ok_or_else(bad)?;
-        let (seed, count): (u64, usize) = (
-            seed.trim().parse().map_err(|_| bad())?,
-            count.trim().parse().map_err(|_| bad())?,
-        );
-        let say = |line: &str| crate::out::say(&format!("bench: {line}\n"));
-        let text = iblbake::bench::family_run::family_section(
-            seed,
-            count,
-            &[(512, 256), (1024, 512)],
-            &say,
-        )?;
-        std::fs::create_dir_all(&cfg.out)?;
-        let path = cfg.out.join("family.md");
-        std::fs::write(
-            &path,
-            format!(
-                "# Family run\n\nCommand: `{}`; commit {}; {}.\n\n{text}",
-                cfg.command, cfg.commit, cfg.machine
-            ),
-        )?;
-        say(&format!("wrote {}", iblbake::error::show_path(&path)));
-        return Ok(());
-    }
     if args.charlie {
+        use iblbake::bench::charlie::CharlieInput;
         let say = |line: &str| crate::out::say(&format!("bench: {line}\n"));
         let faces = if args.face.is_empty() {
             vec![128, 256, 512]
         } else {
             args.face.clone()
         };
+        let mut inputs: Vec<CharlieInput> =
+            cfg.probes.iter().cloned().map(CharlieInput::File).collect();
+        if let Some((seed, count)) = args.family {
+            inputs.extend(
+                iblbake::bench::family::family(seed, count, FAMILY_SIZES)
+                    .into_iter()
+                    .map(CharlieInput::Member),
+            );
+        }
         let text = iblbake::bench::charlie::charlie_section(
-            &cfg.probes,
+            &inputs,
             &[Preset::Draft, Preset::Default],
             &faces,
             args.runs.min(3),
@@ -147,6 +146,21 @@ pub fn run(args: &Args) -> Result<()> {
             &path,
             format!(
                 "# Charlie run\n\nCommand: `{}`; commit {}; {}.\n\n{text}",
+                cfg.command, cfg.commit, cfg.machine
+            ),
+        )?;
+        say(&format!("wrote {}", iblbake::error::show_path(&path)));
+        return Ok(());
+    }
+    if let Some((seed, count)) = args.family {
+        let say = |line: &str| crate::out::say(&format!("bench: {line}\n"));
+        let text = iblbake::bench::family_run::family_section(seed, count, FAMILY_SIZES, &say)?;
+        std::fs::create_dir_all(&cfg.out)?;
+        let path = cfg.out.join("family.md");
+        std::fs::write(
+            &path,
+            format!(
+                "# Family run\n\nCommand: `{}`; commit {}; {}.\n\n{text}",
                 cfg.command, cfg.commit, cfg.machine
             ),
         )?;
