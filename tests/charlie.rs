@@ -35,7 +35,7 @@ fn charlie_products(probe: &Equirect, face: u32, backend: &Backend) -> Vec<Cubem
         &plan,
         pyramid.sizes()[0],
         pyramid.sizes().len(),
-        fast.tolerance,
+        fast.ring_tolerance,
         fast.aggregate,
     );
     charlie
@@ -190,9 +190,9 @@ backend_test!(
 /// The two backends agree texel by texel on every Charlie mip at face 256 with a sun
 /// (mip 0's ring in its split passes, the cells per tile, the lobes): within the
 /// default's tolerance, 0.5 % of the texel (f32 rounding in different orders, and mip
-/// 0's check of its upsampled rest may then redo a tile on one backend and not the
-/// other, which moves it by up to the tolerance; a pass left out or a tile's cells
-/// misread is ~100 %).
+/// 0's check of its upsampled rest may then redo a cell and its neighbours on one
+/// backend and not the other, which moves them by the upsample's error there, on this
+/// probe ~0.1 %; a pass left out or a tile's cells misread is ~100 %).
 #[test]
 #[ignore = "gpu: the GPU backend (an adapter; lavapipe in CI)"]
 fn cpu_and_gpu_agree_at_face_256_with_a_sun() {
@@ -281,4 +281,86 @@ fn the_default_holds_on_a_fresh_seeded_family() {
         }
     }
     assert!(failures.is_empty(), "seed {seed}:\n{}", failures.join("\n"));
+}
+
+/// Mip 0 at face 512, its rest walked at 128 and upsampled 4x (the factor where the
+/// upsample's check matters most), on the shipped studio probe (softbox edges and
+/// fittings: compact features of the rest, each a ridge as narrow as itself in the
+/// ring): against the rest walked at every texel (exact to ~0.003 % against the sorted
+/// ring, `bench::charlie::exact_ring`) plus the same sparse arcs, at a seeded quarter of
+/// the cube's texels, p99 per texel within the default's tolerance (0.5 %) and fewer
+/// than 1 in 1000 texels over 1 %. With the check texel in each cell's middle and no
+/// neighbours failed, p99 read 1.0 % and 1 % of texels were over 1 % (one 54 % off).
+#[test]
+#[ignore = "slow: ~25 s, the studio's mip 0 at face 512 and a quarter of it walked"]
+fn mip0_upsampled_4x_holds_the_tolerance_between_its_checks() {
+    use iblbake::backend::cpu;
+    use iblbake::plan::charlie::{CharliePart, RingWalk};
+    let path = crate::util::testdata("blender_studio.exr");
+    let bytes = std::fs::read(&path).unwrap();
+    let probe = iblbake::io::decode_probe(&path, &bytes).unwrap();
+    let face = 512;
+    let plan = SpecularPlan::new(face, 8, RoughnessMapping::Linear).unwrap();
+    let fast = FastPlan::new(&plan, Preset::Default);
+    let (sparse, sun) = split_sun(&probe, &fast.bright);
+    let pyramid = cpu::specular::source_pyramid(&probe, &sparse, fast.source_size);
+    let (top, rest) = cpu::resample::area_resample_masked(&probe, face, Some(&sparse), fast.area);
+    let rest = rest.unwrap();
+    let cells = ring_cells(&top, &rest);
+    let tree = iblbake::plan::sparse::SparseTree::new(&sun);
+    let src = crate::gpu::CPU.sources(&pyramid, &sun, &tree).unwrap();
+    let charlie = CharliePlan::new(
+        &plan,
+        pyramid.sizes()[0],
+        pyramid.sizes().len(),
+        fast.ring_tolerance,
+        fast.aggregate,
+    );
+    let level = &charlie.levels[0];
+    assert_eq!(
+        level.size / level.rest_size,
+        4,
+        "mip 0 is no longer upsampled 4x"
+    );
+    let got = crate::gpu::CPU
+        .charlie_level(&src, &rest, &cells, level)
+        .unwrap();
+    let walk = RingWalk::new(&rest);
+    let arcs = cpu::charlie::prefilter_charlie(
+        &pyramid,
+        &sun,
+        &tree,
+        Some(&walk),
+        &cells,
+        level,
+        CharliePart::Sun,
+    );
+    let mut rng = iblbake::math::sequence::SplitMix64::new(0x51DE);
+    let list: Vec<u32> = (0..6 * face * face)
+        .filter(|_| rng.next_u64().is_multiple_of(4))
+        .collect();
+    let walked = cpu::charlie::ring_list(&walk, level, &list);
+    let lum = |t: [f32; 3]| {
+        0.2126 * f64::from(t[0]) + 0.7152 * f64::from(t[1]) + 0.0722 * f64::from(t[2])
+    };
+    let mut rel: Vec<f64> = list
+        .iter()
+        .zip(&walked)
+        .map(|(&k, w)| {
+            let a = arcs.texels[k as usize];
+            let want = lum([w[0] + a[0], w[1] + a[1], w[2] + a[2]]);
+            (lum(got.texels[k as usize]) - want).abs() / want.abs().max(1e-30)
+        })
+        .collect();
+    rel.sort_by(f64::total_cmp);
+    let p99 = rel[rel.len() * 99 / 100];
+    let over = rel.iter().filter(|&&e| e > 0.01).count() as f64 / rel.len() as f64;
+    eprintln!(
+        "studio mip 0 at 512 from 128: p99 {:.3} %, {:.3} % of texels over 1 %, max {:.2} %",
+        100.0 * p99,
+        100.0 * over,
+        100.0 * rel[rel.len() - 1]
+    );
+    assert!(p99 <= Preset::Default.tolerance(), "p99 {p99}");
+    assert!(over < 1e-3, "{over} of the texels over 1 %");
 }

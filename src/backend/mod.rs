@@ -307,8 +307,9 @@ impl Backend {
                 add(a, *b);
             }
         }
-        // Mip 0 walked coarser: check texels in every tile walked at full size, then
-        // every texel of the tiles where they disagree (`plan::charlie::failed_tiles`).
+        // Mip 0 walked coarser: a check texel in every cell walked at full size, then
+        // every texel of the cells where they disagree and of their neighbours
+        // (`plan::charlie::failed_tiles`).
         if let (Some(coarse_rest), Some(walk)) = (&coarse_rest, &walk) {
             let ring_list = |list: &[u32]| -> Result<Vec<[f32; 3]>> {
                 Ok(match self {
@@ -319,7 +320,7 @@ impl Backend {
                     }
                 })
             };
-            let checks = crate::plan::charlie::check_texels(level.size);
+            let checks = crate::plan::charlie::check_texels(level.size, level.rest_size);
             let fine = ring_list(&checks)?;
             let again = crate::plan::charlie::failed_tiles(
                 &checks,

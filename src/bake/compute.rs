@@ -201,7 +201,7 @@ pub fn compute<'a>(
                     &settings.plan,
                     sizes[0],
                     sizes.len(),
-                    fast.tolerance,
+                    fast.ring_tolerance,
                     fast.aggregate,
                 );
                 let charlie = charlie_chain(settings, clock, &mut |m| {

@@ -114,7 +114,7 @@ pub struct CharlieLevel {
     /// then below 1/100 (> 1: none).
     pub cap_mu: [f64; 2],
     /// The fraction of a texel's value its error may reach (the fast plan's
-    /// tolerance): mip 0's check of its upsampled rest ([`failed_tiles`]).
+    /// `ring_tolerance`): mip 0's check of its upsampled rest ([`failed_tiles`]).
     pub tolerance: f64,
     /// The sparse clusters' tolerance (the fast plan's `FastKnobs::aggregate`): the
     /// sparse set's part of mips >= 1 sums a cluster as one term where its bound for
@@ -166,8 +166,9 @@ impl CharlieLevel {
     /// [`CharlieLevel::sun_runs`]: clusters as one term only where the bound allows). Mip
     /// 0's rest averaged along a great circle is smooth only where the rest has no compact
     /// features (a feature puts a ridge as narrow as itself into the ring), so the backend
-    /// then walks one texel per output tile at full size ([`check_texels`]) and every texel
-    /// of the tiles where it differs from the upsample by more than the tolerance
+    /// then walks one texel per check cell at full size, the one farthest from the coarse
+    /// texel centres ([`check_texels`]), and every texel of the cells where it differs
+    /// from the upsample by more than the tolerance and of their eight neighbours
     /// ([`failed_tiles`]); the bright texels' exact arcs are added per texel. Measured
     /// against the brute force per mip (`iblbake bench --charlie`, tests/charlie.rs).
     #[must_use]

@@ -425,6 +425,11 @@ pub struct FastPlan {
     pub aggregate: f64,
     /// The pyramid's terms' tolerance (`plan::certify`; 0: none).
     pub tolerance: f64,
+    /// Charlie mip 0's check of its upsampled rest (`plan::charlie::failed_tiles`):
+    /// what level 0 leaves of the tolerance, (1 - [`LEVEL0_SHARE`]) of it. The ring is
+    /// walked exactly over level 0's rest and the sparse set's arcs are exact, so level
+    /// 0's own error and the upsample are the mip's two errors. 0: every texel walked.
+    pub ring_tolerance: f64,
     /// Level 0's area resample.
     pub area: AreaRule,
 }
@@ -544,6 +549,7 @@ impl FastPlan {
             },
             aggregate: aggregate.max(0.0),
             tolerance: PYRAMID_SHARE * tolerance,
+            ring_tolerance: (1.0 - LEVEL0_SHARE) * tolerance,
             area: AreaRule {
                 segments,
                 density: density.max(1),
