@@ -15,8 +15,18 @@ use iblbake::plan::source::split_sun;
 use iblbake::plan::specular::{RoughnessMapping, SpecularPlan};
 use iblbake::texture::{Cubemap, Equirect};
 
-/// Every Charlie mip of `probe` as the bake computes it (face `face` down to 8).
-fn charlie_products(probe: &Equirect, face: u32, backend: &Backend) -> Vec<Cubemap> {
+/// What the bake hands the Charlie chain for `probe` at face `face` (the default's
+/// plan): the pyramid and the sparse set, level 0's rest, its ring cells and the plan.
+struct ChainInputs {
+    pyramid: iblbake::plan::source::SourcePyramid,
+    sun: iblbake::plan::source::SourceSet,
+    tree: iblbake::plan::sparse::SparseTree,
+    rest: Cubemap,
+    cells: Vec<iblbake::plan::charlie::RingCell>,
+    charlie: CharliePlan,
+}
+
+fn chain_inputs(probe: &Equirect, face: u32) -> ChainInputs {
     let plan = SpecularPlan::new(face, 8, RoughnessMapping::Linear).unwrap();
     let fast = FastPlan::new(&plan, Preset::Default);
     let (sparse, sun) = split_sun(probe, &fast.bright);
@@ -30,7 +40,6 @@ fn charlie_products(probe: &Equirect, face: u32, backend: &Backend) -> Vec<Cubem
     let rest = rest.unwrap();
     let cells = ring_cells(&top, &rest);
     let tree = iblbake::plan::sparse::SparseTree::new(&sun);
-    let src = backend.sources(&pyramid, &sun, &tree).unwrap();
     let charlie = CharliePlan::new(
         &plan,
         pyramid.sizes()[0],
@@ -38,10 +47,24 @@ fn charlie_products(probe: &Equirect, face: u32, backend: &Backend) -> Vec<Cubem
         fast.ring_tolerance,
         fast.aggregate,
     );
-    charlie
+    ChainInputs {
+        pyramid,
+        sun,
+        tree,
+        rest,
+        cells,
+        charlie,
+    }
+}
+
+/// Every Charlie mip of `probe` as the bake computes it (face `face` down to 8).
+fn charlie_products(probe: &Equirect, face: u32, backend: &Backend) -> Vec<Cubemap> {
+    let c = chain_inputs(probe, face);
+    let src = backend.sources(&c.pyramid, &c.sun, &c.tree).unwrap();
+    c.charlie
         .levels
         .iter()
-        .map(|l| backend.charlie_level(&src, &rest, &cells, l).unwrap())
+        .map(|l| backend.charlie_level(&src, &c.rest, &c.cells, l).unwrap())
         .collect()
 }
 
@@ -300,38 +323,26 @@ fn mip0_upsampled_4x_holds_the_tolerance_between_its_checks() {
     let bytes = std::fs::read(&path).unwrap();
     let probe = iblbake::io::decode_probe(&path, &bytes).unwrap();
     let face = 512;
-    let plan = SpecularPlan::new(face, 8, RoughnessMapping::Linear).unwrap();
-    let fast = FastPlan::new(&plan, Preset::Default);
-    let (sparse, sun) = split_sun(&probe, &fast.bright);
-    let pyramid = cpu::specular::source_pyramid(&probe, &sparse, fast.source_size);
-    let (top, rest) = cpu::resample::area_resample_masked(&probe, face, Some(&sparse), fast.area);
-    let rest = rest.unwrap();
-    let cells = ring_cells(&top, &rest);
-    let tree = iblbake::plan::sparse::SparseTree::new(&sun);
-    let src = crate::gpu::CPU.sources(&pyramid, &sun, &tree).unwrap();
-    let charlie = CharliePlan::new(
-        &plan,
-        pyramid.sizes()[0],
-        pyramid.sizes().len(),
-        fast.ring_tolerance,
-        fast.aggregate,
-    );
-    let level = &charlie.levels[0];
+    let c = chain_inputs(&probe, face);
+    let src = crate::gpu::CPU
+        .sources(&c.pyramid, &c.sun, &c.tree)
+        .unwrap();
+    let level = &c.charlie.levels[0];
     assert_eq!(
         level.size / level.rest_size,
         4,
         "mip 0 is no longer upsampled 4x"
     );
     let got = crate::gpu::CPU
-        .charlie_level(&src, &rest, &cells, level)
+        .charlie_level(&src, &c.rest, &c.cells, level)
         .unwrap();
-    let walk = RingWalk::new(&rest);
+    let walk = RingWalk::new(&c.rest);
     let arcs = cpu::charlie::prefilter_charlie(
-        &pyramid,
-        &sun,
-        &tree,
+        &c.pyramid,
+        &c.sun,
+        &c.tree,
         Some(&walk),
-        &cells,
+        &c.cells,
         level,
         CharliePart::Sun,
     );

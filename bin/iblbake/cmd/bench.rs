@@ -61,6 +61,28 @@ fn parse_family(spec: &str) -> std::result::Result<(u64, usize), String> {
     ))
 }
 
+/// One section's report, `name` in the report folder, under `title` and the run's
+/// provenance.
+fn write_section(
+    cfg: &iblbake::bench::BenchConfig,
+    name: &str,
+    title: &str,
+    text: &str,
+    say: &dyn Fn(&str),
+) -> Result<()> {
+    std::fs::create_dir_all(&cfg.out)?;
+    let path = cfg.out.join(name);
+    std::fs::write(
+        &path,
+        format!(
+            "# {title}\n\nCommand: `{}`; commit {}; {}.\n\n{text}",
+            cfg.command, cfg.commit, cfg.machine
+        ),
+    )?;
+    say(&format!("wrote {}", iblbake::error::show_path(&path)));
+    Ok(())
+}
+
 pub fn run(args: &Args) -> Result<()> {
     use iblbake::bench::provenance;
     if args.runs == 0 {
@@ -140,32 +162,12 @@ pub fn run(args: &Args) -> Result<()> {
             args.runs.min(3),
             &say,
         )?;
-        std::fs::create_dir_all(&cfg.out)?;
-        let path = cfg.out.join("charlie.md");
-        std::fs::write(
-            &path,
-            format!(
-                "# Charlie run\n\nCommand: `{}`; commit {}; {}.\n\n{text}",
-                cfg.command, cfg.commit, cfg.machine
-            ),
-        )?;
-        say(&format!("wrote {}", iblbake::error::show_path(&path)));
-        return Ok(());
+        return write_section(&cfg, "charlie.md", "Charlie run", &text, &say);
     }
     if let Some((seed, count)) = args.family {
         let say = |line: &str| crate::out::say(&format!("bench: {line}\n"));
         let text = iblbake::bench::family_run::family_section(seed, count, FAMILY_SIZES, &say)?;
-        std::fs::create_dir_all(&cfg.out)?;
-        let path = cfg.out.join("family.md");
-        std::fs::write(
-            &path,
-            format!(
-                "# Family run\n\nCommand: `{}`; commit {}; {}.\n\n{text}",
-                cfg.command, cfg.commit, cfg.machine
-            ),
-        )?;
-        say(&format!("wrote {}", iblbake::error::show_path(&path)));
-        return Ok(());
+        return write_section(&cfg, "family.md", "Family run", &text, &say);
     }
     let gpu = iblbake::backend::select(BackendChoice::Gpu, Quality::Fast(Preset::Default))
         .ok()
