@@ -78,7 +78,7 @@ pub fn check_texels(size: u32, rest_size: u32) -> Vec<u32> {
 /// `coarse` by more than `tolerance` of the texel's whole value `total` (luminance), or
 /// that is next to such a cell (the eight around it, across the seams), the check
 /// texels themselves left out (they are exact): an estimate, per cell, of the
-/// upsample's error against the walk it replaces.
+/// upsample's error against the walk it replaces. Listed cell by cell.
 #[must_use]
 pub fn failed_tiles(
     checks: &[u32],
@@ -122,9 +122,24 @@ pub fn failed_tiles(
     for &k in checks {
         is_check[k as usize] = true;
     }
-    (0..6 * size * size)
-        .filter(|&k| failed[cell_of(k) as usize] && !is_check[k as usize])
-        .collect()
+    // Cell by cell (each cell's texels row by row): the circles of texels side by side
+    // cross the walk's table at nearly the same places, so walked in this order they
+    // find it in cache (studio, face 512: the walk is ~3/4 waiting on the table).
+    let mut list = Vec::new();
+    for (c, _) in failed.iter().enumerate().filter(|(_, f)| **f) {
+        let c = c as u32;
+        let f = c / (per_side * per_side);
+        let (ci, cj) = (c % per_side * cell, (c / per_side) % per_side * cell);
+        for j in cj..(cj + cell).min(size) {
+            for i in ci..(ci + cell).min(size) {
+                let k = (f * size + j) * size + i;
+                if !is_check[k as usize] {
+                    list.push(k);
+                }
+            }
+        }
+    }
+    list
 }
 
 #[cfg(test)]
