@@ -90,9 +90,10 @@ pub const REST_TEXELS_PER_WIDTH: u32 = 2;
 pub const MIN_REST_SIZE: u32 = 32;
 /// Mip 0: the largest face at which the rest's ring is walked before it is upsampled
 /// ([`CharlieLevel::passes`]; the walk's cells that disagree with the upsample are
-/// walked again at full size). Measured against the exact ring (`iblbake bench
-/// --charlie`, docs/bench/2026-12-25-2cpu-x86_64-charlie-walk, three probes, default): mip 0
-/// rel-RMSE 0.09-0.26 %, p99 0.26-1.17 % at faces 256 and 512.
+/// walked again at full size, with their neighbours). Measured against the exact ring
+/// (`iblbake bench --charlie`, docs/bench/2026-12-25-2cpu-x86_64-charlie-check, three
+/// probes, default): mip 0 rel-RMSE 0.04-0.16 %, p99 0.23-0.40 % at faces 256 and 512
+/// (0.09-0.26 % and 0.26-1.17 % with one check texel in each cell's middle alone).
 pub const RING_REST_SIZE: u32 = 128;
 
 /// One mip of the Charlie cube.
