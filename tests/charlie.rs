@@ -244,24 +244,6 @@ fn cpu_and_gpu_agree_at_face_256_with_a_sun() {
     }
 }
 
-/// The seed and member count of a family test: `IBLBAKE_FAMILY=seed,count` names them,
-/// else the clock's seed and `count` members.
-fn family_seed(count: usize) -> (u64, usize) {
-    match std::env::var("IBLBAKE_FAMILY") {
-        Ok(spec) => {
-            let v: Vec<u64> = spec.split(',').map(|s| s.trim().parse().unwrap()).collect();
-            (v[0], v.get(1).map_or(count, |&c| c as usize))
-        }
-        Err(_) => (
-            std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .unwrap()
-                .as_secs(),
-            count,
-        ),
-    }
-}
-
 /// The default's Charlie cube on a fresh draw of the generated sun family
 /// (`bench::family`: discs at poles, seams, cube edges and corners, strips, suns holding
 /// up to 99.9 % of the energy), at face 256 where mip 0's ring and mip 1's lobe are
@@ -271,7 +253,7 @@ fn family_seed(count: usize) -> (u64, usize) {
 #[test]
 #[ignore = "slow: ~60 s, generated probes against the f64 brute force"]
 fn the_default_holds_on_a_fresh_seeded_family() {
-    let (seed, count) = family_seed(2);
+    let (seed, count) = crate::util::family_seed(2);
     eprintln!("charlie family seed {seed}, {count} members (rerun: IBLBAKE_FAMILY={seed},{count})");
     let face = 256;
     let plan = SpecularPlan::new(face, 8, RoughnessMapping::Linear).unwrap();
@@ -352,7 +334,9 @@ fn mip0_upsampled_4x_holds_the_tolerance_between_its_checks() {
         .collect();
     let walked = cpu::charlie::ring_list(&walk, level, &list);
     let lum = |t: [f32; 3]| {
-        0.2126 * f64::from(t[0]) + 0.7152 * f64::from(t[1]) + 0.0722 * f64::from(t[2])
+        (0..3)
+            .map(|c| iblbake::texture::equirect::LUMINANCE[c] * f64::from(t[c]))
+            .sum::<f64>()
     };
     let mut rel: Vec<f64> = list
         .iter()

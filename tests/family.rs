@@ -30,19 +30,7 @@ fn bake(
 #[test]
 #[ignore = "slow: ~50 s, three generated probes against the f64 checker"]
 fn the_default_holds_its_tolerance_on_a_fresh_seeded_family() {
-    let (seed, count) = match std::env::var("IBLBAKE_FAMILY") {
-        Ok(spec) => {
-            let v: Vec<u64> = spec.split(',').map(|s| s.trim().parse().unwrap()).collect();
-            (v[0], v.get(1).copied().unwrap_or(3) as usize)
-        }
-        Err(_) => (
-            std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .unwrap()
-                .as_secs(),
-            3,
-        ),
-    };
+    let (seed, count) = crate::util::family_seed(3);
     let tolerance = iblbake::plan::fast::Preset::Default.tolerance();
     eprintln!("family seed {seed}, {count} members (rerun: IBLBAKE_FAMILY={seed},{count})");
     let mut failures = Vec::new();

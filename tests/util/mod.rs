@@ -15,6 +15,24 @@ pub fn max_abs_diff(a: &[f64], b: &[f64]) -> (f64, usize) {
     worst
 }
 
+/// The seed and member count of a family test: `IBLBAKE_FAMILY=seed,count` names them,
+/// else the clock's seed and `count` members.
+pub fn family_seed(count: usize) -> (u64, usize) {
+    match std::env::var("IBLBAKE_FAMILY") {
+        Ok(spec) => {
+            let v: Vec<u64> = spec.split(',').map(|s| s.trim().parse().unwrap()).collect();
+            (v[0], v.get(1).map_or(count, |&c| c as usize))
+        }
+        Err(_) => (
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .unwrap()
+                .as_secs(),
+            count,
+        ),
+    }
+}
+
 pub mod ship;
 pub mod tools;
 
